@@ -23,10 +23,12 @@ from sigfit.sweep import Sweep
 
 FORMAT_NAME = "esig-signature-library"
 JSON_FORMAT_NAME = "esig-signature-table"
-SCHEMA_VERSION = 2
-#: Versions :meth:`SignatureLibrary.load` reads: version 1 (no envelope signatures) is a
-#: subset of version 2, each of its signatures read as its own single-parameter envelope.
-READABLE_VERSIONS = (1, 2)
+SCHEMA_VERSION = 3
+#: Versions :meth:`SignatureLibrary.load` reads. Versions 1 and 2 are refused: their v_tcp and
+#: v_ori values scaled every move of an operation by one factor, where version 3's cap every
+#: move at the value (``sigfit.operation.Operation.with_parameter``); read as version 3, the
+#: writer would emit other speeds than the sweep ran (``stations.rapid_io.retime``).
+READABLE_VERSIONS = (3,)
 EQUATION = (
     "g(d) = psi1*exp(psi2*d) + psi3*exp(psi4*d); d [s], g [J], psi1, psi3 [J], psi2, psi4 [1/s]"
 )

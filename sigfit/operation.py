@@ -109,9 +109,9 @@ class Operation:
     def reference_value(self, parameter: str) -> float:
         """The fastest setting of ``parameter`` that the program itself uses, in SI / %.
 
-        v_tcp and v_ori: the largest programmed value among the moves (a sweep scales every
-        move's value by the same factor, so one number stands for the operation); acc and
-        ramp: the largest AccSet value in force during the operation.
+        v_tcp and v_ori: the largest programmed value among the moves (a sweep caps every
+        move's value at the setting, so one number stands for the operation); acc and ramp:
+        the largest AccSet value in force during the operation.
         """
         _check_parameter(parameter)
         if parameter == "v_tcp":
@@ -140,9 +140,23 @@ class Operation:
     ) -> tuple[tuple[Instruction, ...], MotionSettings]:
         """The operation's instructions and start settings with ``parameter`` set to ``value``.
 
-        This is the robot code a signature's inversion stands for: v_tcp/v_ori multiply every
-        move's speeddata value by ``value / reference_value``; acc/ramp replace the AccSet value
-        at the start and in every AccSet inside the operation.
+        This is the robot code a signature's inversion stands for: v_tcp/v_ori **cap** every
+        move's speeddata value at ``value`` (a move programmed slower keeps its speed), as
+        ``VelSet Override, Max`` caps the TCP speed of an ABB controller (RAPID.md
+        "Settings"); acc/ramp replace the AccSet value at the start and in every AccSet inside
+        the operation.
+
+        Why a cap and not one scale for every move: lowering "the velocity setting of an
+        operation" (thesis L317) is meant to slow its motion, not its process steps. In the
+        thesis's own program (L125–L132) an operation is ``MoveL … v2500, z100`` into
+        ``SpotL … v100``: the slow approach of the gun onto the sheet is part of performing
+        the weld (L139: "the two moves to the first welding location can be considered as one
+        operation and performing the actual weld can be considered as another one"). One
+        common scale would slow the v100 approach in the same proportion as the v2500 moves:
+        slow already, it would take most of the added time and give almost none of the
+        energy. The cap slows the fastest moves first, and a move programmed at v100 only
+        once the setting falls below 100 mm/s. Where all moves share one speed, cap and scale
+        agree.
 
         Raises:
             SweepError: unknown parameter, or a value that is not > 0 (acc, ramp: outside
@@ -163,15 +177,12 @@ class Operation:
                 for i in self.instructions
             )
             return out, settings
-        scale = float(value) / self.reference_value(parameter)
+        cap = float(value)
         field = "v_tcp_m_s" if parameter == "v_tcp" else "v_ori_rad_s"
         out = []
         for i in self.instructions:
-            if isinstance(i, MoveInstruction):
-                speed: SpeedData = i.speed
-                speed = dataclasses.replace(
-                    speed, name=None, **{field: getattr(speed, field) * scale}
-                )
+            if isinstance(i, MoveInstruction) and getattr(i.speed, field) > cap:
+                speed: SpeedData = dataclasses.replace(i.speed, name=None, **{field: cap})
                 i = dataclasses.replace(i, speed=speed)
             out.append(i)
         return tuple(out), settings

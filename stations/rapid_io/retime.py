@@ -6,11 +6,12 @@ swept parameter, or, on an envelope signature (several parameters swept, thesis 
 parameter that achieved the envelope point nearest d_i. That value is written into the robot
 code:
 
-- ``v_tcp`` / ``v_ori``: **one scale for all the operation's moves** — every move's speeddata
-  value is multiplied by the same factor, exactly as the sweep did
-  (:meth:`sigfit.operation.Operation.with_parameter`); the signature describes that family of
-  motions and no other, so per-move speeds would leave the curve the optimiser used. The
-  writer gives each changed move its own ``CONST speeddata``.
+- ``v_tcp`` / ``v_ori``: **one cap for all the operation's moves** — every move programmed
+  faster than the value gets the value, a slower one keeps its speeddata, exactly as the sweep
+  did (:meth:`sigfit.operation.Operation.with_parameter`, which says why a cap); the signature
+  describes that family of motions and no other, so other per-move speeds would leave the
+  curve the optimiser used. The writer gives each changed move its own ``CONST speeddata``
+  and leaves the others as written.
 - ``acc`` / ``ramp``: ``AccSet`` with the new value on a line before the operation's first
   move and ``AccSet`` back to the values in force after its last move.
 
@@ -314,7 +315,10 @@ def retime_program(
         instructions, settings = op.with_parameter(r.parameter, r.value)
         if r.parameter in ("v_tcp", "v_ori"):
             for index, ins in zip(op.instruction_indices, instructions, strict=True):
-                if isinstance(ins, MoveInstruction):
+                if (
+                    isinstance(ins, MoveInstruction)
+                    and ins.speed != program.instructions[index].speed
+                ):
                     new_speeds[index] = ins.speed
         else:
             moves = [

@@ -135,13 +135,14 @@ def test_batch_envelopes_round_trip_and_old_versions(tmp_path):
             assert a.sweep.parameters == b.sweep.parameters
     lib.save_json(tmp_path / "t.json")
     assert SignatureLibrary.load_json(tmp_path / "t.json") == lib
-    # Version 1 (single-parameter signatures only) is read; another version is refused.
-    v1 = run_batch([prog], SyntheticEvaluator(), tmp_path / "v1.h5", workers=1, progress=None)
-    with h5py.File(tmp_path / "v1.h5", "r+") as f:
-        f.attrs["schema_version"] = 1
-    assert SignatureLibrary.load(tmp_path / "v1.h5") == v1.library
-    with h5py.File(tmp_path / "v1.h5", "r+") as f:
-        f.attrs["schema_version"] = 3
-    with pytest.raises(LibraryError, match=r"v1\.h5: format .* version 3; expected") as e:
-        SignatureLibrary.load(tmp_path / "v1.h5")
-    assert "\n" not in str(e.value)
+    # Versions 1 and 2 (v_tcp scaled every move by one factor, not a cap) and unknown ones
+    # are refused in one line.
+    run_batch([prog], SyntheticEvaluator(), tmp_path / "v1.h5", workers=1, progress=None)
+    for version in (1, 2, 4):
+        with h5py.File(tmp_path / "v1.h5", "r+") as f:
+            f.attrs["schema_version"] = version
+        with pytest.raises(LibraryError, match=rf"v1\.h5: format .* version {version}; expect"):
+            SignatureLibrary.load(tmp_path / "v1.h5")
+        with pytest.raises(LibraryError) as e:
+            SignatureLibrary.load(tmp_path / "v1.h5")
+        assert "\n" not in str(e.value)

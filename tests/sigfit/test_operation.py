@@ -37,16 +37,20 @@ def test_start_stop_points_and_settings():
     assert ops[0].settings.acc_percent == 100.0
 
 
-def test_with_parameter_scales_speeds_and_sets_accset():
+def test_with_parameter_caps_speeds_and_sets_accset():
     op = operations(spot_program())[0]
     ref = op.reference_value("v_tcp")
     assert ref == max(m.speed.v_tcp_m_s for m in op.moves)
-    instructions, settings = op.with_parameter("v_tcp", ref / 2)
-    moves = [i for i in instructions if isinstance(i, MoveInstruction)]
-    for new, old in zip(moves, op.moves, strict=True):
-        assert new.speed.v_tcp_m_s == pytest.approx(old.speed.v_tcp_m_s / 2, rel=1e-15)
-        assert new.speed.v_ori_rad_s == old.speed.v_ori_rad_s
-        assert new.target == old.target
+    # MoveJ v7000, MoveL v2000, SpotL v1500: a 1.8 m/s setting caps the first two (as VelSet
+    # Max would) and leaves the SpotL, programmed slower, as written; 1.0 m/s caps all three.
+    for cap, expected in ((1.8, (1.8, 1.8, 1.5)), (1.0, (1.0, 1.0, 1.0))):
+        instructions, settings = op.with_parameter("v_tcp", cap)
+        moves = [i for i in instructions if isinstance(i, MoveInstruction)]
+        assert tuple(m.speed.v_tcp_m_s for m in moves) == expected
+        for new, old in zip(moves, op.moves, strict=True):
+            assert new.speed.v_ori_rad_s == old.speed.v_ori_rad_s
+            assert new.target == old.target
+            assert new.speed is old.speed or new.speed.name is None  # changed speeds are unnamed
     _, settings = op.with_parameter("acc", 40.0)
     assert settings.acc_percent == 40.0 and settings.ramp_percent == 100.0
     # RAPID clamps AccSet at 20 % and 10 % (RAPID.md); a sweep never goes below.

@@ -83,6 +83,17 @@ def test_written_program_replans_to_the_optimised_durations(r4):
     written = parse_module(rp.text, "r4_opt.mod", vmax_m_s=ev.robot.max_tcp_speed_m_s)
     # Only speed data changed: same targets, same number of moves.
     assert len(written.moves) == len(program.moves)
+    # A v_tcp value caps the operation's moves (Operation.with_parameter): no written speed
+    # exceeds the programmed one, and a move programmed below every cap the writer chose
+    # (the SpotL v100 approaches) keeps its speed data exactly.
+    lowest_cap = min(
+        (r.value for r in rp.operations if r.parameter == "v_tcp"), default=float("inf")
+    )
+    for new, old in zip(written.moves, program.moves, strict=True):
+        assert new.target == old.target
+        assert new.speed.v_tcp_m_s <= old.speed.v_tcp_m_s
+        if old.speed.v_tcp_m_s < lowest_cap:
+            assert new.speed == old.speed
     planned = _op_durations(written, plan_program(written, ev.robot, weld_time_s=0.0))
     original = _op_durations(program, plan_program(program, ev.robot, weld_time_s=0.0))
     for op_id, target in targets.items():
