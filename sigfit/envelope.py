@@ -11,8 +11,10 @@ Every envelope point keeps the parameter and the value that achieved it, so the 
 d → (parameter, value) can name the setting the writer emits.
 
 Past the envelope's energy minimum only the points of the minimum's own parameter are kept,
-when the minimum is a slowed-down point (when the fastest point is the cheapest, slowing
-always costs energy and the whole envelope is kept: it is the whole signature).
+all of them (whether or not another parameter is cheaper there), when the minimum is a
+slowed-down point, more than :data:`sigfit.sweep.FLAT_FRACTION` slower than the fastest
+(when the fastest point is the cheapest, slowing always costs energy and the whole envelope
+is kept: it is the whole signature).
 Where that parameter's reach ends (AccSet Acc cannot go below its floor) the envelope would
 jump up to another parameter's curve: on the synthetic robot's Tspot.op00, acc's last point
 is 2073 J at 3.88 s and v_tcp's next is 2445 J at 4.18 s, a jump no convex (3.1) follows
@@ -37,7 +39,7 @@ import numpy as np
 
 from sigfit.errors import SweepError
 from sigfit.operation import PARAMETERS
-from sigfit.sweep import Sweep
+from sigfit.sweep import FLAT_FRACTION, Sweep
 
 #: The "parameter" of an envelope signature (its key in a library).
 ENVELOPE = "envelope"
@@ -123,12 +125,18 @@ class Envelope:
         e = np.concatenate([s.energies_j[self.dataset] for s in self.sweeps])
         keep = np.flatnonzero(envelope_mask(params, d, e))
         order = keep[np.argsort(d[keep], kind="stable")]
-        # Past the envelope's energy minimum only the minimum's own parameter stays (see the
-        # module docstring: the optimiser never goes there, and a switch would be a jump).
+        # Past the envelope's energy minimum only the minimum's own parameter stays, all of its
+        # points (see the module docstring: the optimiser never goes there, and a switch would
+        # be a jump). A minimum within FLAT_FRACTION of the fastest duration is the fastest
+        # point: the planner's durations are not strictly monotone in the speed data (a v_tcp
+        # cap of 1.25 m/s gave 3.808 s where v2500 gave 3.821 s, Station A R1.op03), and
+        # such a point must not cut the rest of the envelope away.
         k_min = int(np.argmin(e[order]))
-        if k_min > 0:
-            tail = order[k_min + 1 :]
-            order = np.concatenate([order[: k_min + 1], tail[params[tail] == params[order[k_min]]]])
+        at_min = order[k_min]
+        if d[at_min] > d[order[0]] * (1.0 + FLAT_FRACTION):
+            tail = np.flatnonzero((params == params[at_min]) & (d > d[at_min]))
+            tail = tail[np.argsort(d[tail], kind="stable")]
+            order = np.concatenate([order[: k_min + 1], tail])
         object.__setattr__(self, "_order", order)
         object.__setattr__(self, "_params", params)
 

@@ -28,7 +28,7 @@ from sigfit.operation import PARAMETER_UNITS, Operation
 
 # A setting that slows the operation by less than this fraction of d̲ does not bind (0.5 %:
 # estimated, five samples of a 1 s move at the planner's 1 kHz).
-_FLAT_FRACTION = 5e-3
+FLAT_FRACTION = 5e-3
 # A parameter whose whole allowed range lengthens the operation by less than this is reported
 # as "insensitive" instead of fitted (estimated: below 5 % there is nothing to optimise).
 _MIN_SPREAD = 0.05
@@ -194,7 +194,7 @@ def sweep_grid(
     # flat stretches; for AccSet the program's own value stays the first point.
     i_flat = 0
     if parameter in ("v_tcp", "v_ori"):
-        flat = _FLAT_FRACTION * d0 + evaluator.scan_resolution_s
+        flat = FLAT_FRACTION * d0 + evaluator.scan_resolution_s
         while i_flat + 1 < len(d_arr) and abs(d_arr[i_flat + 1] - d0) <= flat:
             i_flat += 1
     p_start = float(p_arr[i_flat])

@@ -10,6 +10,7 @@ from sigfit import SignatureLibrary, SyntheticEvaluator, operations, run_batch, 
 from sigfit.envelope import ENVELOPE, Envelope, envelope_mask
 from sigfit.errors import LibraryError
 from sigfit.signature import Signature
+from sigfit.sweep import FLAT_FRACTION, Sweep
 from tests.sigfit.programs import spot_program
 
 PARAMS = ("v_tcp", "v_ori", "acc", "ramp")
@@ -40,7 +41,13 @@ def test_envelope_is_never_above_another_parameters_sweep(sweeps):
         env = Envelope(op_id, "simulated", tuple(ok))
         d_env, e_env = env.durations_s["simulated"], env.energies_j["simulated"]
         assert np.all(np.diff(d_env) >= 0.0)
-        for name, d, e in zip(env.parameters, d_env, e_env, strict=True):
+        k_min = int(np.argmin(e_env))
+        d_min_e, p_min_e = d_env[k_min], env.parameters[k_min]
+        slowed = d_min_e > d_env[0] * (1.0 + FLAT_FRACTION)  # a slowed-down minimum
+        for k, (name, d, e) in enumerate(zip(env.parameters, d_env, e_env, strict=True)):
+            if slowed and k > k_min:
+                continue  # past a slowed-down minimum: the minimum's own rise, all of it
+
             for s in ok:
                 d_q, e_q = _curve(s)
                 if s.parameter != name and d_q[0] <= d <= d_q[-1]:
@@ -48,11 +55,11 @@ def test_envelope_is_never_above_another_parameters_sweep(sweeps):
                     # (linear between its points) at its duration.
                     assert e <= np.interp(d, d_q, e_q), (op_id, name, d)
         # Completeness: every swept point not above another sweep is on the envelope (the
-        # programmed point, shared by all sweeps, once), up to its energy minimum, and past
-        # it those of the minimum's parameter.
-        k_min = int(np.argmin(e_env))
-        d_min_e, p_min_e = d_env[k_min], env.parameters[k_min]
-        assert all(p == p_min_e for p in env.parameters[k_min:])
+        # programmed point, shared by all sweeps, once), up to its energy minimum; past a
+        # slowed-down minimum every point of the minimum's parameter, and past a minimum at
+        # the fastest duration the points not above another sweep.
+        if slowed:
+            assert all(p == p_min_e for p in env.parameters[k_min:])
         expected = set()
         for s in ok:
             for d, e in zip(s.durations_s["simulated"], s.energies_j["simulated"], strict=True):
@@ -62,10 +69,82 @@ def test_envelope_is_never_above_another_parameters_sweep(sweeps):
                     and np.interp(d, *_curve(q)) < e
                     for q in ok
                 )
-                if not above and (d <= d_min_e or s.parameter == p_min_e):
+                if d > d_min_e and slowed:
+                    if s.parameter == p_min_e:
+                        expected.add((float(d), float(e)))
+                elif not above:
                     expected.add((float(d), float(e)))
         assert set(zip(d_env.tolist(), e_env.tolist(), strict=True)) == expected, op_id
         assert env.n_points == len(expected)
+
+
+def _sweep(parameter, values, d, e):
+    d, e = np.array(d), np.array(e)
+    return Sweep(
+        "S.op00", parameter, np.array(values), d, {"simulated": d}, {"simulated": e}, status="ok"
+    )
+
+
+def test_envelope_keeps_enough_points_on_station_a_shapes():
+    # Two sweeps of Station A (demo, 6 points) whose envelopes had 2 and 3 points, too few
+    # for the 4-parameter curve (3.1). R1.op03: v_tcp's first point (the cap 1.25 m/s, the
+    # end of its flat stretch) is 13 ms *faster* than the programmed v2500 that acc starts
+    # from, so acc's programmed point looked like a slowed-down minimum and the rest was cut.
+    acc = _sweep(
+        "acc",
+        [100, 52.5, 38.1, 27.6, 20],
+        [3.821, 3.999, 4.319, 4.636, 5.023],
+        [2399, 2424, 2487, 2560, 2656],
+    )
+    v = _sweep(
+        "v_tcp",
+        [1.25, 0.754, 0.535, 0.38, 0.27, 0.191],
+        [3.808, 3.884, 4.173, 4.874, 6.001, 7.622],
+        [2407, 2400, 2436, 2605, 2909, 3368],
+    )
+    env = Envelope("S.op00", "simulated", (v, acc))
+    # The minimum (2399 J at 3.821 s) is within FLAT_FRACTION of the fastest (3.808 s): the
+    # whole envelope stays, the points no other sweep undercuts: 3.808, 3.821, 3.884 (v_tcp
+    # 2400 J < acc's 2408 J there), then v_tcp's 4.173 ... 7.622 (acc dearer where it reaches).
+    assert env.durations_s["simulated"].tolist() == [
+        3.808,
+        3.821,
+        3.884,
+        4.173,
+        4.874,
+        6.001,
+        7.622,
+    ]
+    # R3.op09: the minimum is acc's 3.858 s (2.6 % slower than the fastest); past it v_tcp is
+    # cheaper where both reach, which left the minimum's parameter nothing. All of acc's own
+    # rise is kept.
+    acc = _sweep(
+        "acc",
+        [100, 72.5, 52.5, 38.1, 27.6, 20],
+        [3.759, 3.858, 4.054, 4.414, 4.755, 5.179],
+        [1642, 1623, 1645, 1714, 1782, 1876],
+    )
+    v = _sweep(
+        "v_tcp",
+        [0.625, 0.398, 0.313, 0.246, 0.193, 0.152],
+        [3.769, 4.195, 4.701, 5.414, 6.332, 7.512],
+        [1634, 1638, 1735, 1930, 2194, 2542],
+    )
+    env = Envelope("S.op00", "simulated", (v, acc))
+    assert env.durations_s["simulated"].tolist() == [
+        3.759,
+        3.769,
+        3.858,
+        4.054,
+        4.414,
+        4.755,
+        5.179,
+    ]
+    assert env.parameters[2:] == ("acc",) * 5
+    sig = Signature.from_sweep(env, "irb6640")
+    # Its minimum is where the sweep's is (the fit follows the points; 1 % of the duration).
+    grid = np.linspace(sig.d_min_s, sig.d_max_s, 2001)
+    assert grid[np.argmin(sig.energy_j(grid))] == pytest.approx(3.858, rel=0.01)
 
 
 def test_envelope_mask_small_case():
