@@ -45,6 +45,11 @@ from robots.rapid.syntax import (
 )
 from robots.rapid.tokens import Token
 
+#: The longest time one instruction may ask for [s] (WaitTime, a move's ``\\T``). Estimated:
+#: ten times Station A's 58 s cycle, and 600 000 samples (about 0.2 GB of trajectory) at the
+#: default 1 kHz; a longer wait is a typing error (``WaitTime 1E9``), not a station.
+MAX_INSTRUCTION_TIME_S = 600.0
+
 
 class Evaluator:
     """Evaluates expressions to raw RAPID values (mm, deg) and converts them to SI."""
@@ -174,15 +179,15 @@ class Evaluator:
             a = self.num(expr.left, scope)
             b = self.num(expr.right, scope)
             if expr.op == "+":
-                return a + b
+                return self.finite(a + b, a, b, expr.token)
             if expr.op == "-":
-                return a - b
+                return self.finite(a - b, a, b, expr.token)
             if expr.op == "*":
-                return a * b
+                return self.finite(a * b, a, b, expr.token)
             if b == 0:
                 raise expr.token.error(self.path, f"division by zero in '{expr.token.text}'")
             if expr.op == "/":
-                return a / b
+                return self.finite(a / b, a, b, expr.token)
             if a != int(a) or b != int(b):
                 raise expr.token.error(
                     self.path, f"{expr.op} needs integer operands, got {a:g} and {b:g}"
@@ -196,6 +201,15 @@ class Evaluator:
                 self.path, f"unsupported function '{expr.name}' in a num expression"
             )
         raise expr.token.error(self.path, f"expected num, got {describe(expr)}")
+
+    def finite(self, value: float, a: float, b: float, token: Token) -> float:
+        """``value``, the result of ``a <op> b``, if it is a finite float (every literal is;
+        only an operation can overflow, and then the error points at its operator)."""
+        if not math.isfinite(value):
+            raise token.error(
+                self.path, f"'{a:g} {token.text} {b:g}' overflows the float range (about 1.8E308)"
+            )
+        return value
 
     def boolean(self, expr: Expr, scope: Scope) -> bool:
         if isinstance(expr, Bool):
@@ -299,6 +313,19 @@ class Evaluator:
         if not ok or math.isnan(value):
             bound = ">= 0" if allow_zero else "> 0"
             raise token.error(self.path, f"{what} must be {bound}, got {value:g}")
+        return value
+
+    def duration(self, value: float, what: str, token: Token, allow_zero: bool = False) -> float:
+        """A time an instruction asks for (WaitTime, ``\\T``) [s]: >= 0 (or > 0) and at most
+        :data:`MAX_INSTRUCTION_TIME_S`, so that one instruction cannot ask the planner for a
+        trajectory of millions of samples per second of it."""
+        self.positive(value, what, token, allow_zero)
+        if value > MAX_INSTRUCTION_TIME_S:
+            raise token.error(
+                self.path,
+                f"{what} {value:g} s is longer than the {MAX_INSTRUCTION_TIME_S:g} s one "
+                "instruction may take",
+            )
         return value
 
     # -- conversion to SI --------------------------------------------------------------

@@ -327,7 +327,7 @@ class Executor:
             return VelSet(override, max_mm_s / 1000.0, source)
         if kind == "WaitTime":
             time_s, token = self.num(bound, "Time", scope)
-            self.evaluator.positive(time_s, "WaitTime Time", token, allow_zero=True)
+            self.evaluator.duration(time_s, "WaitTime Time", token, allow_zero=True)
             return WaitTime(time_s, source)
         return self.move(kind, statement, bound, scope, source, call_sites)
 
@@ -354,7 +354,7 @@ class Executor:
             speed_end = bound["V"].arg.last
         if "T" in bound:
             time_s, token = self.num(bound, "T", scope)
-            self.evaluator.positive(time_s, "\\T", token)
+            self.evaluator.duration(time_s, "\\T", token)
             speed_end = bound["T"].arg.last
         speed_first = bound["Speed"].arg.first
         speed_span = SourceSpan(speed_first.start, speed_end.end, self.ref(speed_first))
@@ -404,9 +404,3 @@ class Executor:
             gun=gun,
             inlined_from=call_sites,
         )
-
-
-def line_end(text: str, offset: int) -> int:
-    """Offset just past the newline that ends the line containing ``offset``."""
-    j = text.find("\n", offset)
-    return len(text) if j < 0 else j + 1

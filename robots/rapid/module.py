@@ -7,12 +7,12 @@ import math
 from pathlib import Path
 
 from robots.errors import RapidError
-from robots.rapid.executor import Executor, line_end
+from robots.rapid.executor import Executor
 from robots.rapid.parser import Parser
 from robots.rapid.program import (
     Program,
 )
-from robots.rapid.tokens import tokenize
+from robots.rapid.tokens import line_end, tokenize
 
 
 def parse_module(
@@ -64,17 +64,43 @@ def parse_module(
 
 
 def parse_file(path: str | Path, entry: str = "main", vmax_m_s: float | None = None) -> Program:
-    """Read and parse a RAPID module file (UTF-8, else Latin-1; line endings kept as they are).
+    """Read and parse a RAPID module file (UTF-8 with or without a byte-order mark, else
+    Latin-1; line endings LF, CR LF or CR, kept as they are).
 
-    See :func:`parse_module` for the arguments and errors.
+    See :func:`parse_module` for the arguments and errors; a UTF-16 or UTF-32 file (a
+    byte-order mark, or NUL bytes) is refused by name, not read as Latin-1 noise.
     """
     path = Path(path)
     try:
         raw = path.read_bytes()
     except OSError as e:
         raise RapidError(f"{path}: cannot read RAPID module: {e.strerror}") from e
+    encoding = _unicode_encoding(raw)
+    if encoding is not None:
+        raise RapidError(
+            f"{path}: the file is {encoding}; esig reads RAPID modules in UTF-8 or Latin-1 "
+            "(re-save it as UTF-8)"
+        )
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
         text = raw.decode("latin-1")  # controllers write ISO 8859-1 files
     return parse_module(text, str(path), entry=entry, vmax_m_s=vmax_m_s)
+
+
+_BYTE_ORDER_MARKS = (
+    (b"\xff\xfe\x00\x00", "UTF-32 (little-endian byte-order mark)"),
+    (b"\x00\x00\xfe\xff", "UTF-32 (big-endian byte-order mark)"),
+    (b"\xff\xfe", "UTF-16 (little-endian byte-order mark)"),
+    (b"\xfe\xff", "UTF-16 (big-endian byte-order mark)"),
+)
+
+
+def _unicode_encoding(raw: bytes) -> str | None:
+    """The name of a wide Unicode encoding ``raw`` is in, or None for a byte encoding."""
+    for mark, name in _BYTE_ORDER_MARKS:
+        if raw.startswith(mark):
+            return name
+    if b"\x00" in raw:  # never in UTF-8 or Latin-1 text; every other byte of UTF-16 ASCII
+        return "UTF-16 or UTF-32 without a byte-order mark (it contains NUL bytes)"
+    return None

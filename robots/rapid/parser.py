@@ -20,6 +20,12 @@ from robots.rapid.syntax import (
 )
 from robots.rapid.tokens import Token, string_value
 
+#: The deepest expression the parser builds: nesting of parentheses, aggregates, indices,
+#: arguments and signs, and the depth of the operator tree (``1+1+...+1`` with 65 terms is 64
+#: deep). Estimated: far beyond any hand-written RAPID expression, and shallow enough that
+#: parsing and evaluating it stay well inside Python's recursion limit of 1000 frames.
+MAX_EXPRESSION_DEPTH = 64
+
 _RESERVED = frozenset(
     """ALIAS AND BACKWARD CASE CONNECT CONST DEFAULT DIV DO ELSE ELSEIF ENDFOR ENDFUNC ENDIF
     ENDMODULE ENDPROC ENDRECORD ENDTEST ENDTRAP ENDWHILE ERROR EXIT FALSE FOR FROM FUNC GOTO IF
@@ -79,6 +85,28 @@ class Parser:
         self.tokens = [*tokens, tokens[-1]]  # a second eof, so peek(1) never runs off the end
         self.path = path
         self.pos = 0
+        self.nesting = 0  # open parentheses, aggregates, arguments and signs, as parsed
+        self.depths: dict[int, int] = {}  # id(node) -> depth of its operator tree
+
+    def nested(self, token: Token) -> None:
+        """Count one more level of nesting at ``token``; too many is an error there."""
+        self.nesting += 1
+        if self.nesting > MAX_EXPRESSION_DEPTH:
+            raise token.error(
+                self.path, f"expression nested deeper than {MAX_EXPRESSION_DEPTH} levels"
+            )
+
+    def node(self, expr: Expr, *children: Expr) -> Expr:
+        """``expr`` with its tree depth recorded; a tree deeper than the bound is an error at
+        its operator."""
+        depth = 1 + max((self.depths.get(id(c), 1) for c in children), default=0)
+        if depth > MAX_EXPRESSION_DEPTH:
+            raise expr.token.error(
+                self.path,
+                f"expression deeper than {MAX_EXPRESSION_DEPTH} operators (split it into data)",
+            )
+        self.depths[id(expr)] = depth
+        return expr
 
     # -- helpers ---------------------------------------------------------------------
 
@@ -349,23 +377,30 @@ class Parser:
     # -- expressions -----------------------------------------------------------------
 
     def expression(self) -> Expr:
+        self.nested(self.peek())
         left = self.conjunction()
         while self.is_kw("OR") or self.is_kw("XOR"):
             op = self.advance()
-            left = Binary(op.upper, left, self.conjunction(), op)
+            right = self.conjunction()
+            left = self.node(Binary(op.upper, left, right, op), left, right)
+        self.nesting -= 1
         return left
 
     def conjunction(self) -> Expr:
         left = self.negation()
         while self.is_kw("AND"):
             op = self.advance()
-            left = Binary("AND", left, self.negation(), op)
+            right = self.negation()
+            left = self.node(Binary("AND", left, right, op), left, right)
         return left
 
     def negation(self) -> Expr:
         if self.is_kw("NOT"):
             op = self.advance()
-            return Unary("NOT", self.negation(), op)
+            self.nested(op)
+            operand = self.negation()
+            self.nesting -= 1
+            return self.node(Unary("NOT", operand, op), operand)
         return self.relation()
 
     def relation(self) -> Expr:
@@ -373,27 +408,33 @@ class Parser:
         token = self.peek()
         if token.kind == "op" and token.text in ("=", "<>", "<", ">", "<=", ">="):
             self.advance()
-            left = Binary(token.text, left, self.additive(), token)
+            right = self.additive()
+            left = self.node(Binary(token.text, left, right, token), left, right)
         return left
 
     def additive(self) -> Expr:
         left = self.term()
         while self.is_op("+") or self.is_op("-"):
             op = self.advance()
-            left = Binary(op.text, left, self.term(), op)
+            right = self.term()
+            left = self.node(Binary(op.text, left, right, op), left, right)
         return left
 
     def term(self) -> Expr:
         left = self.unary()
         while self.is_op("*") or self.is_op("/") or self.is_kw("DIV") or self.is_kw("MOD"):
             op = self.advance()
-            left = Binary(op.upper, left, self.unary(), op)
+            right = self.unary()
+            left = self.node(Binary(op.upper, left, right, op), left, right)
         return left
 
     def unary(self) -> Expr:
         if self.is_op("-") or self.is_op("+"):
             op = self.advance()
-            return Unary(op.text, self.unary(), op)
+            self.nested(op)
+            operand = self.unary()
+            self.nesting -= 1
+            return self.node(Unary(op.text, operand, op), operand)
         return self.primary()
 
     def primary(self) -> Expr:
@@ -418,7 +459,7 @@ class Parser:
                     self.advance()
                     items.append(self.expression())
             self.expect_op("]", "to close the aggregate '['")
-            return Aggregate(tuple(items), token)
+            return self.node(Aggregate(tuple(items), token), *items)
         if token.kind == "ident" and token.upper in ("TRUE", "FALSE"):
             self.advance()
             return Bool(token.upper == "TRUE", token)
@@ -428,7 +469,8 @@ class Parser:
                 self.advance()
                 args = self.arguments(")", f"in the arguments of {token.text}(...)")
                 self.expect_op(")", f"to close {token.text}(")
-                return FuncCall(token.text, token, args)
+                values = (a.value for a in args if a.value is not None)
+                return self.node(FuncCall(token.text, token, args), *values)
             index: tuple[Expr, ...] | None = None
             if self.is_op("{"):
                 self.advance()
@@ -442,5 +484,5 @@ class Parser:
             while self.is_op("."):
                 self.advance()
                 fields.append(self.expect_name("as a component name after '.'"))
-            return Ref(token.text, token, index, tuple(fields))
+            return self.node(Ref(token.text, token, index, tuple(fields)), *(index or ()))
         raise token.error(self.path, f"unexpected token {token.shown()}, expected an expression")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -50,13 +51,41 @@ _TWO_CHAR_OPS = (":=", "<>", "<=", ">=")
 _ONE_CHAR_OPS = "[]{}(),;\\+-*/:<>=.?%"
 
 
+#: A UTF-8 byte-order mark, decoded: skipped like whitespace at the start of the text, so the
+#: writer keeps it where it was.
+BYTE_ORDER_MARK = "\ufeff"
+
+
+def newline_length(text: str, i: int) -> int:
+    """Length of the line ending at ``text[i]``: 2 for CR LF, 1 for LF or a lone CR (old Mac
+    files), 0 when ``text[i]`` ends no line."""
+    c = text[i]
+    if c == "\n":
+        return 1
+    if c == "\r":
+        return 2 if text[i + 1 : i + 2] == "\n" else 1
+    return 0
+
+
+def line_end(text: str, offset: int) -> int:
+    """Offset just past the line ending (LF, CR LF or CR) of the line containing ``offset``."""
+    lf = text.find("\n", offset)
+    cr = text.find("\r", offset)
+    if cr >= 0 and (lf < 0 or cr < lf):
+        return cr + newline_length(text, cr)
+    return len(text) if lf < 0 else lf + 1
+
+
 def tokenize(text: str, path: str = "<string>") -> list[Token]:
     """Split RAPID text into tokens; ``!`` comments and whitespace are dropped.
 
-    A leading ``%%% ... %%%`` header block (old .prg/.mod files) is skipped like a comment.
+    A leading ``%%% ... %%%`` header block (old .prg/.mod files) is skipped like a comment, and
+    so is a leading byte-order mark. Lines end at LF, CR LF or a lone CR: line numbers are right
+    on any of them.
 
     Raises:
-        RapidError: an unterminated string or a character RAPID does not use.
+        RapidError: an unterminated string, a character RAPID does not use, or a number
+            literal beyond the float range (``1E400``; RAPID's num is a float).
     """
     tokens: list[Token] = []
     n = len(text)
@@ -67,29 +96,34 @@ def tokenize(text: str, path: str = "<string>") -> list[Token]:
     def err(pos: int, message: str) -> RapidError:  # before there is a token to point at
         return rapid_error(path, line, pos - line_start + 1, message)
 
-    if text.lstrip().startswith("%%%"):
-        first = text.index("%%%")
+    if text.startswith(BYTE_ORDER_MARK):
+        i = line_start = 1
+    if text[i:].lstrip().startswith("%%%"):
+        first = text.index("%%%", i)
         close = text.find("%%%", first + 3)
         if close < 0:
             raise rapid_error(path, 1, 1, "unterminated '%%%' header block")
-        skipped = text[: close + 3]
-        line += skipped.count("\n")
-        line_start = skipped.rfind("\n") + 1 if "\n" in skipped else 0
-        i = close + 3
+        while i < close + 3:
+            step = newline_length(text, i)
+            i += step or 1
+            if step:
+                line += 1
+                line_start = i
 
     while i < n:
         c = text[i]
-        if c == "\n":
-            i += 1
+        step = newline_length(text, i)
+        if step:
+            i += step
             line += 1
             line_start = i
             continue
-        if c in " \t\r\f\v":
+        if c in " \t\f\v":
             i += 1
             continue
         if c == "!":
-            j = text.find("\n", i)
-            i = n if j < 0 else j
+            while i < n and text[i] not in "\n\r":
+                i += 1
             continue
         col = i - line_start + 1
         if c.isalpha() or c == "_":
@@ -119,13 +153,15 @@ def tokenize(text: str, path: str = "<string>") -> list[Token]:
                     raise err(i, f"malformed number '{text[i:k]}'")
             if j < n and (text[j].isalpha() or text[j] == "_"):
                 raise err(i, f"malformed number '{text[i : j + 1]}'")
+            if not math.isfinite(float(text[i:j])):
+                raise err(i, f"number '{text[i:j]}' is beyond the float range (about 1.8E308)")
             tokens.append(Token("num", text[i:j], line, col, i, j))
             i = j
             continue
         if c == '"':
             j = i + 1
             while True:
-                if j >= n or text[j] == "\n":
+                if j >= n or text[j] in "\n\r":
                     raise err(i, "unterminated string")
                 if text[j] == '"':
                     if j + 1 < n and text[j + 1] == '"':

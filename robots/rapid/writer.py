@@ -20,7 +20,7 @@ from robots.errors import RapidError
 from robots.provenance import atomic_output, provenance
 from robots.rapid.module import parse_module
 from robots.rapid.program import MoveInstruction, Program, SpeedData
-from robots.rapid.tokens import tokenize
+from robots.rapid.tokens import line_end, tokenize
 
 __all__ = ["format_rapid_number", "write_file", "write_program"]
 
@@ -168,10 +168,10 @@ def write_program(
 
     tokens = tokenize(text, program.path)
     taken = {t.text.lower() for t in tokens if t.kind == "ident"}
-    newline = "\r\n" if "\r\n" in text else "\n"
+    newline = "\r\n" if "\r\n" in text else "\r" if "\r" in text and "\n" not in text else "\n"
     offset = program.declarations_end
-    module_line_end = text.find("\n", tokens[0].start) + 1
-    indent = _indentation(text, module_line_end) if module_line_end > 0 else "  "
+    module_line_end = line_end(text, tokens[0].start)
+    indent = _indentation(text, module_line_end) if module_line_end < len(text) else "  "
     declarations: list[str] = []
     if comment is not None:
         declarations.append(f"{indent}! {comment}".rstrip())
@@ -192,7 +192,7 @@ def write_program(
             )
         edits.append((start, end, name))
     block = newline.join(declarations) + newline
-    if text[offset - 1 : offset] != "\n":
+    if text[offset - 1 : offset] not in ("\n", "\r"):
         block = newline + block  # the anchor line has no newline of its own (or goes on)
     edits.append((offset, offset, block))
 
