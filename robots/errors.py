@@ -81,3 +81,9 @@ class JointLimitError(KinematicsError, MotionError):
 
 class RunError(RobotsError):
     """A run that cannot be made (unknown data set, bad arguments)."""
+
+
+class OutputError(RobotsError, OSError):
+    """An output path that esig refuses before any work: an input of the same command (in any
+    spelling: a symlink, ``./m.mod``), a folder, or a place that cannot be written. It is an
+    OSError too, because callers caught the open() failure it replaces."""

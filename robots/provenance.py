@@ -7,9 +7,11 @@ import datetime as _dt
 import glob
 import os
 import platform
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from importlib import metadata
 from pathlib import Path
+
+from robots.errors import OutputError
 
 
 def esig_version() -> str:
@@ -50,9 +52,14 @@ def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` only on success.
 
     An exception, a kill or a power loss before the end leaves ``path`` as it was, never
-    half-written.
+    half-written. This is the one way esig writes a file.
+
+    Raises:
+        OutputError: ``path`` is a folder, or its folder is missing or not writable, named by
+            ``path`` as given (never by the temporary's name), before anything is written.
     """
     path = Path(path)
+    check_writable(path)
     tmp = path.with_name(_TEMPORARY.format(name=path.name, pid=os.getpid()))
     try:
         yield tmp
@@ -63,6 +70,87 @@ def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
     finally:
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
+
+
+def check_writable(path: str | os.PathLike, what: str = "output") -> None:
+    """Raise :class:`OutputError` unless a file can be written at ``path``: not a folder, and in
+    an existing folder this process may write to."""
+    shown, path = os.fspath(path), Path(path)
+    if path.is_dir():
+        raise OutputError(f"{what} {shown}: is a folder, expected a file name")
+    folder = path.parent
+    if not folder.is_dir():
+        raise OutputError(f"{what} {shown}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise OutputError(f"{what} {shown}: folder {folder} is not writable")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise OutputError(f"{what} {shown}: the file exists and is read-only")
+
+
+def check_folder_writable(path: str | os.PathLike, what: str = "output folder") -> None:
+    """Raise :class:`OutputError` unless ``path`` is, or can be made as, a writable folder."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise OutputError(f"{what} {path}: is a file, expected a folder")
+    existing = path
+    while not existing.exists():  # the nearest folder that exists is the one written into
+        existing = existing.parent
+    if not existing.is_dir() or not os.access(existing, os.W_OK | os.X_OK):
+        raise OutputError(f"{what} {path}: {existing} is not a writable folder")
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    """``a`` and ``b`` name one file: by inode when both exist, else by resolved path."""
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one of them does not exist (yet)
+        return a.resolve() == b.resolve()
+
+
+def check_outputs(
+    outputs: Iterable[tuple[str, str | os.PathLike | None]],
+    inputs: Iterable[str | os.PathLike],
+    folders: Iterable[tuple[str, str | os.PathLike | None]] = (),
+) -> None:
+    """Refuse, before any work, an output that would destroy an input or cannot be written.
+
+    Args:
+        outputs: (option, path) of every file the command writes; None for one not asked for.
+        inputs: every file the command reads (a folder input stands for the files in it).
+        folders: (option, path) of every folder the command writes files into.
+
+    Raises:
+        OutputError: ``<option> <path>: is the input <input>`` when an output is an input in
+            any spelling (``./m.mod``, a symlink, a hard link) or two outputs are one file;
+            otherwise :func:`check_writable`'s and :func:`check_folder_writable`'s errors.
+    """
+    read: list[Path] = []
+    for item in inputs:
+        p = Path(item)
+        read += sorted(q for q in p.iterdir() if q.is_file()) if p.is_dir() else [p]
+    written: list[tuple[str, Path]] = []
+    for option, path in outputs:
+        if path is None:
+            continue
+        out, shown = Path(path), os.fspath(path)  # messages name the path as it was given
+        for p in read:
+            if _same_file(out, p):
+                raise OutputError(
+                    f"{option} {shown}: is the input {p}; esig never writes over an input"
+                )
+        for other_option, other in written:
+            if _same_file(out, other):
+                raise OutputError(f"{option} {shown}: is also the {other_option} output")
+        check_writable(path, option)
+        written.append((option, out))
+    for option, path in folders:
+        if path is None:
+            continue
+        folder = Path(path)
+        for p in read:
+            if _same_file(folder, p):
+                raise OutputError(f"{option} {folder}: is the input {p}")
+        check_folder_writable(folder, option)
 
 
 def _pid_alive(pid: int) -> bool:

@@ -25,8 +25,16 @@ from stations import commands
 from stations.errors import StationsError
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An argparse parser whose errors are one line on stderr and exit code 2, as esig's own
+    errors are (argparse prints the usage first; ``esig COMMAND --help`` still shows it)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="esig", description="Robot programs to energy signatures and optimal station timing."
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)

@@ -46,14 +46,14 @@ from robots.energy.run import run_trajectory
 from robots.energy.run_file import write_run_file
 from robots.model.robot import Robot, cached_robot, load_robot
 from robots.motion import plan_program
-from robots.provenance import atomic_output, provenance
+from robots.provenance import atomic_output, check_outputs, provenance
 from robots.rapid import parse_module
 from robots.rapid.program import AccSet, Program, WaitTime
 from sigfit.batch import run_batch
 from sigfit.operation import operations as sigfit_operations
 from sigfit.pipeline import PipelineEvaluator
 from stations.apps.demo_report import DatasetFigures, DemoReport, InterlockCheck, build_report
-from stations.errors import StationsError
+from stations.errors import CommandLineError, StationsError
 from stations.model.schedule import ScheduleEvaluation, evaluate_schedule
 from stations.model.station import Station
 from stations.optimize.mean import solve_mean
@@ -329,12 +329,21 @@ def _load(settings: DemoSettings, progress: Callable[[str], None]) -> _Context:
     """The output folders, the station description (reduced to ``settings.robots``), every
     robot's module cut into operations, and the robot models."""
     out = Path(settings.out_dir)
-    (out / "modules").mkdir(parents=True, exist_ok=True)
-    (out / "runs").mkdir(parents=True, exist_ok=True)
+    check_outputs([], [settings.station_dir], folders=[("-o", out)])
     description = load_station_description(settings.station_dir)
     if settings.robots:
+        known = [p.name for p in description.robots]
+        unknown = [r for r in settings.robots if r not in known]
+        if unknown:
+            raise CommandLineError(
+                f"--robots {' '.join(unknown)}: not in {settings.station_dir} "
+                f"(robots: {', '.join(known)})"
+            )
         keep = [p for p in description.robots if p.name in settings.robots]
         description = dataclasses.replace(description, robots=tuple(keep))
+    # only now that the arguments are known good: nothing is left behind by a bad one
+    (out / "modules").mkdir(parents=True, exist_ok=True)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
     models = {
         p.name: (load_robot(p.model) if p.tool is None else load_robot(p.model, tool=p.tool))
         for p in description.robots

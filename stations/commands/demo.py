@@ -8,6 +8,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from stations.arguments import positive_int, seed
+
 NAME = "demo"
 HELP = (
     "Station A end to end: signatures, station, mean optimum, optimised RAPID, runs "
@@ -32,7 +34,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--robots", nargs="+", metavar="NAME", help="run only these robots (a reduced station)"
     )
-    parser.add_argument("--points", type=int, default=6, help="signature sweep points (6)")
+    parser.add_argument("--points", type=positive_int, default=6, help="signature sweep points (6)")
     parser.add_argument(
         "--param",
         default="v_tcp,acc",
@@ -40,8 +42,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="swept motion parameters (default v_tcp,acc; all = v_tcp,v_ori,acc,ramp); each "
         "operation's signature is the envelope over them",
     )
-    parser.add_argument("--workers", type=int, default=None, help="sweep worker processes")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workers", type=positive_int, default=None, help="sweep worker processes")
+    parser.add_argument("--seed", type=seed, default=0, help="seed (default 0)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNGs")
 
 

@@ -13,7 +13,8 @@ import math
 import sys
 from pathlib import Path
 
-from robots.provenance import atomic_output, provenance
+from robots.provenance import atomic_output, check_outputs, provenance
+from stations.arguments import seed
 from stations.errors import CommandLineError
 
 NAME = "experiment"
@@ -38,7 +39,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="Monte Carlo cycles for t_d,0 and every check (default 100000)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="seed of all simulations (default 0)")
+    parser.add_argument("--seed", type=seed, default=0, help="seed of all simulations (default 0)")
     parser.add_argument(
         "--offsets",
         type=float,
@@ -78,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
     if bad:
         raise CommandLineError(f"--offsets: {bad[0]} s (need finite offsets >= 0)")
     paths = [Path(p) for p in args.stations] if args.stations else paper_b_station_paths()
+    check_outputs([], paths, folders=[("-o", args.out)])
     stations = [load_station(p) for p in paths]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

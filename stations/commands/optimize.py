@@ -14,6 +14,8 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from robots.provenance import check_outputs
+from stations.arguments import nonnegative_int
 from stations.errors import CommandLineError
 from stations.method_names import METHOD_NAMES, STOCHASTIC_METHODS
 
@@ -58,7 +60,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--mc",
-        type=int,
+        type=nonnegative_int,
         metavar="N",
         default=100_000,
         help="stochastic methods: Monte Carlo cycles of the check (default 100000)",
@@ -92,6 +94,9 @@ def run(args: argparse.Namespace) -> int:
 
     if args.deadline is not None and not (math.isfinite(args.deadline) and args.deadline > 0):
         raise CommandLineError(f"--deadline: {args.deadline} s is not a positive number")
+    if args.gamma is not None and not 0 < args.gamma < 1:
+        raise CommandLineError(f"--gamma: {args.gamma} is not a probability in (0, 1)")
+    check_outputs([("--gantt", args.gantt)], [args.station])
     station = load_input(args.station)
     options = {}
     if args.method in STOCHASTIC_METHODS:

@@ -8,7 +8,8 @@ import sys
 from typing import TYPE_CHECKING
 
 from robots.errors import MotionError
-from robots.provenance import atomic_output, provenance
+from robots.provenance import atomic_output, check_outputs, provenance
+from stations.arguments import nonnegative_float, sample_rate
 
 if TYPE_CHECKING:
     from robots.motion.trajectory import Trajectory
@@ -30,14 +31,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--entry", default="main", help="entry PROC (default: main)")
     parser.add_argument(
         "--rate",
-        type=float,
+        type=sample_rate,
         default=1000.0,
         metavar="HZ",
         help="sample rate of the trajectory [Hz] (default: 1000)",
     )
     parser.add_argument(
         "--weld-time",
-        type=float,
+        type=nonnegative_float,
         default=1.4,
         metavar="S",
         help="weld dwell of each SpotL [s] (default: 1.4)",
@@ -65,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
     from robots.rapid import parse_file
     from robots.rapid.program import MoveInstruction, WaitTime
 
+    check_outputs([("-o", args.output)], [args.program])
     robot = load_robot(args.robot, tool=args.tool)
     program = parse_file(args.program, entry=args.entry, vmax_m_s=robot.max_tcp_speed_m_s)
     if not any(isinstance(i, (MoveInstruction, WaitTime)) for i in program.instructions):

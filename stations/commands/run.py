@@ -6,6 +6,9 @@ import argparse
 import json
 import sys
 
+from robots.provenance import check_outputs
+from stations.arguments import names, nonnegative_float, sample_rate, seed
+
 NAME = "run"
 HELP = (
     "Run a RAPID module through motion, dynamics, the true robot and the supply: energy, "
@@ -22,20 +25,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--entry", default="main", help="entry PROC (default: main)")
     parser.add_argument(
         "--seed",
-        type=int,
+        type=seed,
         default=0,
         help="seed of the true robot's deviations and the analyser (default: 0)",
     )
     parser.add_argument(
         "--rate",
-        type=float,
+        type=sample_rate,
         default=1000.0,
         metavar="HZ",
         help="trajectory sample rate [Hz] (default: 1000)",
     )
     parser.add_argument(
         "--weld-time",
-        type=float,
+        type=nonnegative_float,
         default=1.4,
         metavar="S",
         help="weld dwell of each SpotL [s] (default: 1.4)",
@@ -100,12 +103,12 @@ def run(args: argparse.Namespace) -> int:
     from robots.motion import plan_program
     from robots.rapid import parse_file
 
-    # run_trajectory checks the names, and lists the known ones when one is wrong.
     datasets = (
         DATASETS
         if args.datasets is None
-        else tuple(d.strip() for d in args.datasets.split(",") if d.strip())
+        else names(args.datasets, DATASETS, "--datasets", "data set")
     )
+    check_outputs([("-o", args.output)], [args.program], folders=[("--plot", args.plot)])
     robot = load_robot(args.robot, tool=args.tool)
     program = parse_file(args.program, entry=args.entry, vmax_m_s=robot.max_tcp_speed_m_s)
     traj = plan_program(program, robot, sample_rate_hz=args.rate, weld_time_s=args.weld_time)

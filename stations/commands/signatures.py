@@ -6,9 +6,12 @@ Thin: parses arguments and prints; the work is :func:`sigfit.batch.run_batch`.
 from __future__ import annotations
 
 import json
+import math
 import sys
 
+from robots.provenance import check_outputs
 from sigfit.errors import SweepError
+from stations.arguments import names, positive_int, seed
 
 NAME = "signatures"
 HELP = (
@@ -36,7 +39,7 @@ def add_arguments(parser) -> None:
         "each operation also gets an envelope signature (the cheapest parameter per duration) "
         "and their comparison is printed",
     )
-    parser.add_argument("--points", type=int, default=12, help="sweep points (default 12)")
+    parser.add_argument("--points", type=positive_int, default=12, help="sweep points (default 12)")
     parser.add_argument(
         "--span",
         type=float,
@@ -45,11 +48,11 @@ def add_arguments(parser) -> None:
     )
     parser.add_argument(
         "--workers",
-        type=int,
+        type=positive_int,
         default=None,
         help="parallel workers (default: CPU count; 1 = in-process)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="master seed (default 0)")
+    parser.add_argument("--seed", type=seed, default=0, help="master seed (default 0)")
     parser.add_argument(
         "--dataset",
         default="simulated",
@@ -149,6 +152,7 @@ def run(args) -> int:
 
     if args.export_json:
         lib_path, out_path = args.export_json
+        check_outputs([("--export-json", out_path)], [lib_path])
         SignatureLibrary.load(lib_path).save_json(out_path)
         print(f"wrote {out_path}", file=sys.stderr)
         return 0
@@ -164,8 +168,17 @@ def run(args) -> int:
         slowdowns = tuple(float(s) for s in args.slowdowns.split(","))
     except ValueError as e:
         raise SweepError(f"--slowdowns {args.slowdowns!r}: {e}") from e
-    datasets = tuple(d.strip() for d in args.datasets.split(",") if d.strip())
+    from robots.energy.record import DATASETS
+
+    datasets = names(args.datasets, DATASETS, "--datasets", "data set")
+    if args.dataset not in datasets:
+        raise SweepError(
+            f"--dataset: data set {args.dataset!r} is not among those run ({', '.join(datasets)})"
+        )
     parameters = parse_parameters(args.param)
+    if not all(math.isfinite(s) and s > 1.0 for s in slowdowns):
+        raise SweepError(f"--slowdowns {args.slowdowns!r}: each must be a number > 1")
+    check_outputs([("-o", args.output)], args.programs, folders=[("--plots", args.plots)])
     scheduler = "local" if args.dask else args.scheduler
     result = run_batch(
         args.programs,
