@@ -15,6 +15,7 @@ from typing import Any
 
 from robots.provenance import atomic_output, provenance
 from stations.errors import StationFileError, StationsError
+from stations.formats.json_file import read_json
 from stations.model.energy import Exp2Signature
 from stations.model.station import Operation, Station
 from stations.model.stochastic import stochastic_from_dict
@@ -30,19 +31,11 @@ def load_station(path: str | os.PathLike) -> Station:
     """Read and validate a station file.
 
     Raises:
-        StationFileError: unreadable file, invalid JSON (with line and column), or an invalid
-            field (with its path and value).
+        StationFileError: unreadable file, not UTF-8, invalid or too deeply nested JSON
+            (with line and column), or an invalid field (with its path and value).
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise StationFileError(f"{path}: cannot read ({e.strerror or e})") from e
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise StationFileError(f"{path}:{e.lineno}:{e.colno}: invalid JSON: {e.msg}") from e
-    return station_from_dict(data, source=str(path))
+    return station_from_dict(read_json(path), source=str(path))
 
 
 def station_from_dict(data: Any, source: str = "<station>") -> Station:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -10,8 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
+from robots.model.registry import registered_robots
 from robots.rapid.program import MoveInstruction
 from stations.errors import StationFileError
+from stations.formats.json_file import read_json
 
 DESCRIPTION_FILE = "station.json"
 DESCRIPTION_SCHEMA = "esig.rapid_station/1"
@@ -183,14 +184,9 @@ def load_station_description(path: str | Path) -> StationDescription:
     """
     path = Path(path)
     file = path / DESCRIPTION_FILE if path.is_dir() else path
-    try:
-        raw = json.loads(file.read_text())
-    except FileNotFoundError as e:
-        raise StationFileError(
-            f"{file}: no station description (expected {DESCRIPTION_FILE})"
-        ) from e
-    except json.JSONDecodeError as e:
-        raise StationFileError(f"{file}:{e.lineno}:{e.colno}: invalid JSON: {e.msg}") from e
+    if not file.is_file():
+        raise StationFileError(f"{file}: no station description (expected {DESCRIPTION_FILE})")
+    raw = read_json(file)
     where = str(file)
     if not isinstance(raw, dict):
         raise StationFileError(f"{where}: top level must be an object")
@@ -211,10 +207,16 @@ def load_station_description(path: str | Path) -> StationDescription:
         if len(pos) != 3 or not all(isinstance(v, (int, float)) for v in pos):
             raise StationFileError(f"{w}.base.position_m = {pos!r}: expected 3 numbers [m]")
         yaw = _field(base, "yaw_deg", f"{w}.base", (int, float), 0.0)
+        model = _field(r, "model", w, str)
+        if model not in registered_robots():
+            raise StationFileError(
+                f"{w}.model = {model!r}: unknown robot model "
+                f"(registered: {', '.join(registered_robots())})"
+            )
         robots.append(
             RobotPlacement(
                 name=_field(r, "name", w, str),
-                model=_field(r, "model", w, str),
+                model=model,
                 module=_field(r, "module", w, str),
                 tool=_field(r, "tool", w, (str, type(None)), None),
                 base_position_m=tuple(float(v) for v in pos),
