@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,7 +18,7 @@ import numpy as np
 
 from robots.provenance import atomic_output
 from sigfit.envelope import ENVELOPE, Envelope, sweep_from_dict
-from sigfit.errors import LibraryError
+from sigfit.errors import LibraryError, SigfitError
 from sigfit.signature import Signature
 from sigfit.sweep import Sweep
 
@@ -326,63 +327,111 @@ class SignatureLibrary:
             f = h5py.File(path, "r")
         except OSError as e:
             raise LibraryError(f"{path}: cannot open signature library: {e}") from e
-        with f:
-            fmt, version = f.attrs.get("format"), f.attrs.get("schema_version")
-            fmt = None if fmt is None else str(fmt)
-            version = None if version is None else int(version)
-            if fmt != FORMAT_NAME or version not in READABLE_VERSIONS:
-                raise LibraryError(
-                    f"{path}: format {fmt!r} version {version!r}; expected "
-                    f"{FORMAT_NAME!r} version {' or '.join(map(str, READABLE_VERSIONS))}"
-                )
-            try:
+        where = ["/"]  # the HDF5 path being read, for the message of anything malformed
+        try:
+            with f:
+                fmt, version = f.attrs.get("format"), f.attrs.get("schema_version")
+                fmt = None if fmt is None else str(fmt)
+                if not (version is None or _is_integer(version)):
+                    shown = version.item() if isinstance(version, np.generic) else version
+                    raise LibraryError(
+                        f"{path}: /.schema_version = {shown!r} is not an integer version"
+                    )
+                version = None if version is None else int(version)
+                if fmt != FORMAT_NAME or version not in READABLE_VERSIONS:
+                    raise LibraryError(
+                        f"{path}: format {fmt!r} version {version!r}; expected "
+                        f"{FORMAT_NAME!r} version {' or '.join(map(str, READABLE_VERSIONS))}"
+                    )
                 sigs, notes = [], []
-                for robot, rg in f["signatures"].items():
-                    for op_id, og in rg.items():
-                        for parameter, g in og.items():
-                            a = g.attrs
-                            sigs.append(
-                                Signature(
-                                    robot=robot,
-                                    operation_id=op_id,
-                                    parameter=parameter,
-                                    dataset=str(a["dataset"]),
-                                    psi=tuple(float(v) for v in a["psi"]),
-                                    d_min_s=float(a["d_min_s"]),
-                                    d_max_s=float(a["d_max_s"]),
-                                    sweep=(
-                                        _read_envelope(g["envelope"])
-                                        if parameter == ENVELOPE
-                                        else _read_sweep(g["sweep"])
-                                    ),
-                                    rmse_j=float(a["rmse_j"]),
-                                    r2=float(a["r2"]),
-                                    max_rel_error=float(a["max_rel_error"]),
-                                    quality=str(a["quality"]),
-                                    message=str(a["message"]),
-                                    operation=json.loads(a["operation"]),
-                                    provenance=json.loads(a["provenance"]),
-                                )
-                            )
-                for robot, rg in f["notes"].items():
-                    for op_id, og in rg.items():
-                        for parameter, g in og.items():
-                            a = g.attrs
-                            notes.append(
-                                SweepNote(
-                                    robot,
-                                    op_id,
-                                    parameter,
-                                    str(a["status"]),
-                                    str(a["message"]),
-                                    json.loads(a["operation"]),
-                                    _read_sweep(g["sweep"]) if "sweep" in g else None,
-                                )
-                            )
-                provenance = json.loads(f.attrs["provenance"])
-            except KeyError as e:
-                raise LibraryError(f"{path}: malformed signature library: {e}") from e
+                for robot, op_id, parameter, g in _leaves(f, "signatures", where):
+                    a = g.attrs
+                    fields = dict(
+                        robot=robot,
+                        operation_id=op_id,
+                        parameter=parameter,
+                        dataset=str(a["dataset"]),
+                        psi=tuple(float(v) for v in a["psi"]),
+                        d_min_s=float(a["d_min_s"]),
+                        d_max_s=float(a["d_max_s"]),
+                        rmse_j=float(a["rmse_j"]),
+                        r2=float(a["r2"]),
+                        max_rel_error=float(a["max_rel_error"]),
+                        quality=str(a["quality"]),
+                        message=str(a["message"]),
+                        operation=_json_attr(a, "operation"),
+                        provenance=_json_attr(a, "provenance"),
+                    )
+                    sweep = (  # last: ``where`` then names the sweep's group
+                        _read_envelope(_child_group(g, "envelope", where))
+                        if parameter == ENVELOPE
+                        else _read_sweep(_child_group(g, "sweep", where))
+                    )
+                    where[0] = g.name
+                    sigs.append(Signature(sweep=sweep, **fields))
+                for robot, op_id, parameter, g in _leaves(f, "notes", where):
+                    a = g.attrs
+                    notes.append(
+                        SweepNote(
+                            robot,
+                            op_id,
+                            parameter,
+                            str(a["status"]),
+                            str(a["message"]),
+                            _json_attr(a, "operation"),
+                            _read_sweep(_child_group(g, "sweep", where)) if "sweep" in g else None,
+                        )
+                    )
+                where[0] = "/"
+                provenance = _json_attr(f.attrs, "provenance")
+        except LibraryError:
+            raise
+        except KeyError as e:  # h5py: a missing attribute, group or data set
+            raise LibraryError(f"{path}: {where[0]}: missing {_key(e)}") from None
+        except (ValueError, TypeError, AttributeError, OSError, SigfitError) as e:
+            raise LibraryError(f"{path}: {where[0]}: malformed: {e}") from None
         return cls(sigs, notes, provenance)
+
+
+def _is_integer(value) -> bool:
+    """An HDF5 attribute that is an integer (numpy or Python), not a float or a string."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+
+def _key(error: KeyError) -> str:
+    """The name a KeyError was about, without h5py's wording around it."""
+    text = str(error.args[0]) if error.args else str(error)
+    match = re.search(r"'([^'\s]+)'", text)
+    return repr(match[1]) if match else text
+
+
+def _json_attr(attrs, name: str):
+    """A JSON attribute, decoded; non-JSON text is a ValueError naming the attribute."""
+    try:
+        return json.loads(attrs[name])
+    except json.JSONDecodeError as e:
+        raise ValueError(f"attribute {name!r} is not JSON ({e.msg})") from None
+
+
+def _child_group(parent, name: str, where: list[str]):
+    """``parent[name]``, which must be a group; ``where[0]`` becomes its HDF5 path."""
+    import h5py
+
+    child = parent[name]
+    where[0] = child.name
+    if not isinstance(child, h5py.Group):
+        raise ValueError(f"{child.name} is a {type(child).__name__}, expected a group")
+    return child
+
+
+def _leaves(f, root: str, where: list[str]):
+    """(robot, operation id, parameter, group) of every ``/<root>/<robot>/<op>/<param>``."""
+    for robot in _child_group(f, root, where):
+        rg = _child_group(f[root], robot, where)
+        for op_id in rg:
+            og = _child_group(rg, op_id, where)
+            for parameter in og:
+                yield robot, op_id, parameter, _child_group(og, parameter, where)
 
 
 def _write_sweep(g, sweep: Sweep) -> None:

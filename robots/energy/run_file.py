@@ -98,3 +98,76 @@ def _write(group, name: str, data: np.ndarray, unit: str, dtype=None) -> None:
         shuffle=True,
     )
     ds.attrs["unit"] = unit
+
+
+#: What :func:`read_run_file` checks in every ``/datasets/<name>`` group: numbers [SI].
+_DATASET_NUMBERS = ("energy_j", "peak_power_w", "duration_s")
+
+
+def read_run_file(path: str | Path) -> dict:
+    """The summary of a run file, validated against robots/energy/RUN_FILE.md.
+
+    Returns:
+        ``{"schema", "provenance": root attributes, "results": the esig run --json object,
+        "rules": the DatasetRules JSON, "datasets": {name: {attribute: value}}}``; the traces
+        stay in the file (open it with h5py to plot them).
+
+    Raises:
+        RunError: the file cannot be opened as HDF5, has another schema or major version, or
+            a required group, attribute or data set is missing or malformed; the message names
+            the file and the HDF5 path inside it.
+    """
+    from robots.errors import RunError
+
+    def fail(where: str, what: str) -> RunError:
+        return RunError(f"{path}: {where}: {what}")
+
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        raise RunError(f"{path}: cannot open run file: {e}") from None
+    with f:
+        try:
+            schema = f.attrs.get("schema")
+            if not isinstance(schema, str) or schema.split("/")[0] != RUN_FILE_SCHEMA.split("/")[0]:
+                raise fail("/.schema", f"{schema!r}; expected {RUN_FILE_SCHEMA!r}")
+            if schema != RUN_FILE_SCHEMA:
+                raise fail("/.schema", f"{schema!r}: this esig reads {RUN_FILE_SCHEMA!r} only")
+            parsed = {}
+            for name in ("results_json", "dataset_rules_json"):
+                text = f.attrs.get(name)
+                if not isinstance(text, str):
+                    raise fail(f"/.{name}", "missing or not text")
+                try:
+                    parsed[name] = json.loads(text)
+                except json.JSONDecodeError as e:
+                    raise fail(f"/.{name}", f"not JSON ({e.msg})") from None
+            datasets_group = f.get("datasets")
+            if not isinstance(datasets_group, h5py.Group):
+                raise fail("/datasets", "missing, or not a group")
+            datasets: dict[str, dict] = {}
+            for name, g in datasets_group.items():
+                if not isinstance(g, h5py.Group):
+                    raise fail(g.name, f"a {type(g).__name__}, expected a group")
+                attrs = {
+                    k: v.item() if isinstance(v, np.generic) else v for k, v in g.attrs.items()
+                }
+                for key in _DATASET_NUMBERS:
+                    value = attrs.get(key)
+                    if not isinstance(value, int | float | np.number) or not np.isfinite(value):
+                        raise fail(f"{g.name}.{key}", f"{value!r} is not a finite number")
+                datasets[name] = attrs
+            provenance_attrs = {
+                k: v.item() if isinstance(v, np.generic) else v
+                for k, v in f.attrs.items()
+                if k not in ("results_json", "dataset_rules_json")
+            }
+        except (KeyError, ValueError, TypeError, OSError) as e:
+            raise RunError(f"{path}: malformed run file: {e}") from None
+    return {
+        "schema": schema,
+        "provenance": provenance_attrs,
+        "results": parsed["results_json"],
+        "rules": parsed["dataset_rules_json"],
+        "datasets": datasets,
+    }

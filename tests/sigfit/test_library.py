@@ -102,3 +102,66 @@ def test_get(library):
         library.get("ur5", "Tspot.op00")
     with pytest.raises(LibraryError, match="it has acc, ramp, v_ori, v_tcp"):
         library.get("synthetic", "Tspot.op00", "jerk")
+
+
+def _corrupt(path, how: str) -> str:
+    """Damage a saved library in one way; return the HDF5 path (or text) the error must name."""
+    if how == "garbage":
+        path.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\x00" * 64)
+        return "cannot open signature library"
+    if how == "truncated":
+        path.write_bytes(path.read_bytes()[:4096])
+        return "cannot open signature library"
+    with h5py.File(path, "r+") as f:
+        if how == "float_version":
+            f.attrs["schema_version"] = 1.5
+            return "/.schema_version = 1.5 is not an integer version"
+        if how == "text_version":
+            f.attrs["schema_version"] = "one"
+            return "/.schema_version = 'one' is not an integer version"
+        if how == "provenance":
+            f.attrs["provenance"] = "{not json"
+            return ": /: malformed: attribute 'provenance' is not JSON"
+        if how == "signatures_dataset":
+            del f["signatures"]
+            f["signatures"] = np.zeros(3)
+            return "/signatures is a Dataset, expected a group"
+        robot = next(iter(f["signatures"]))
+        op = next(iter(f[f"signatures/{robot}"]))
+        param = next(iter(f[f"signatures/{robot}/{op}"]))
+        g = f[f"signatures/{robot}/{op}/{param}"]
+        if how == "missing_psi":
+            del g.attrs["psi"]
+            return f"/signatures/{robot}/{op}/{param}: missing 'psi'"
+        if how == "operation_json":
+            g.attrs["operation"] = "[1, 2"
+            return f"/signatures/{robot}/{op}/{param}: malformed: attribute 'operation'"
+        if how == "sweep_group_missing":
+            del g["sweep"]
+            return f"/signatures/{robot}/{op}/{param}: missing 'sweep'"
+    raise AssertionError(how)
+
+
+@pytest.mark.parametrize(
+    "how",
+    [
+        "garbage",
+        "truncated",
+        "float_version",
+        "text_version",
+        "provenance",
+        "signatures_dataset",
+        "missing_psi",
+        "operation_json",
+        "sweep_group_missing",
+    ],
+)
+def test_a_damaged_library_is_one_error_naming_file_and_inner_path(library, tmp_path, how):
+    path = tmp_path / "lib.h5"
+    library.save(path)
+    fragment = _corrupt(path, how)
+    with pytest.raises(LibraryError) as info:
+        SignatureLibrary.load(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: ") and fragment in message, message
+    assert "\n" not in message

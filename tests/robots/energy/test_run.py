@@ -343,3 +343,54 @@ def test_one_way_move_mechanical_term_is_the_potential_drop(robot):
     mech = rec.datasets["simulated"].breakdown_j["mechanical"]
     # the breakdown's mechanical work is the stored-energy change (0.5 % of its size)
     assert abs(mech - (e[-1] - e[0])) < 0.005 * abs(e[-1] - e[0])
+
+
+def test_read_run_file_gives_back_what_was_written(tmp_path, fast):
+    from robots.energy.run_file import read_run_file
+
+    path = tmp_path / "run.h5"
+    write_run_file(fast, path, command="esig run")
+    back = read_run_file(path)
+    assert back["schema"] == RUN_FILE_SCHEMA and back["provenance"]["seed"] == 1
+    assert back["results"] == json.loads(json.dumps(fast.to_json()))
+    for name, d in fast.datasets.items():
+        # bit-exact: HDF5 attributes hold float64
+        assert back["datasets"][name]["energy_j"] == d.energy_j
+
+
+@pytest.mark.parametrize(
+    "damage, fragment",
+    [
+        (lambda f: f.attrs.__setitem__("schema", "esig.run/2"), "/.schema: 'esig.run/2'"),
+        (lambda f: f.attrs.__setitem__("schema", "esig.library/1"), "/.schema: 'esig.library/1'"),
+        (lambda f: f.attrs.__setitem__("results_json", "{oops"), "/.results_json: not JSON"),
+        (lambda f: f.attrs.__delitem__("dataset_rules_json"), "/.dataset_rules_json: missing"),
+        (lambda f: f["datasets/simulated"].attrs.__delitem__("energy_j"), "simulated.energy_j"),
+        (
+            lambda f: f["datasets/measured"].attrs.__setitem__("peak_power_w", np.nan),
+            "/datasets/measured.peak_power_w: nan is not a finite number",
+        ),
+        (lambda f: f.__delitem__("datasets"), "/datasets: missing"),
+    ],
+)
+def test_a_damaged_run_file_names_file_and_inner_path(tmp_path, fast, damage, fragment):
+    from robots.energy.run_file import read_run_file
+    from robots.errors import RunError
+
+    path = tmp_path / "run.h5"
+    write_run_file(fast, path)
+    with h5py.File(path, "r+") as f:
+        damage(f)
+    with pytest.raises(RunError) as info:
+        read_run_file(path)
+    assert str(info.value).startswith(f"{path}: ") and fragment in str(info.value)
+
+
+def test_a_file_that_is_not_hdf5_is_one_run_error(tmp_path):
+    from robots.energy.run_file import read_run_file
+    from robots.errors import RunError
+
+    path = tmp_path / "run.h5"
+    path.write_text("not hdf5")
+    with pytest.raises(RunError, match=r"cannot open run file"):
+        read_run_file(path)
