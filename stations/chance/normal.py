@@ -202,6 +202,7 @@ def build_normal_timing(
     # as in the CasADi examples; split, each stage would take and return most of them.
     gamma = station.gamma if gamma is None else float(gamma)
     t_d = station.deadline_s if deadline_s is None else float(deadline_s)
+    station.check_energy_range(t_d)
     z = quantile_factor(gamma)
     graph = graph_of(station, zone_orders)
     ops = station.operations

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -111,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
         from stations.plots.gantt import plot_gantt  # matplotlib only when asked for
 
         plot_gantt(result, args.gantt)
+    chance_ok = result.meets_chance_constraint()
     if args.json:
         out = result.to_json_dict()
         out["check"] = {
@@ -121,18 +123,54 @@ def run(args: argparse.Namespace) -> int:
         for key in ("mc_probability", "mc_interval", "mc_samples", "gamma"):
             if key in result.details:
                 out[key] = result.details[key]
-        print(json.dumps(out, indent=2, default=_json_default))
+        if chance_ok is not None:
+            out["check"]["meets_gamma"] = chance_ok
+        print(json.dumps(finite_json(out), indent=2, allow_nan=False, default=_json_default))
     else:
         print(format_result(result))
-        print(f"check: {check.summary()} (evaluator, tolerance {check.tolerance_s:g} s)")
+        print(
+            f"check: {check.summary()} (evaluator, tolerance {check.tolerance_s:g} s"
+            + (", deadline as a chance constraint)" if result.is_chance_constrained else ")")
+        )
+        if chance_ok is not None:
+            lo, hi = result.details["mc_interval"]
+            print(
+                f"chance constraint: Monte Carlo P = {result.details['mc_probability']:.4f} "
+                f"[{lo:.4f}, {hi:.4f}] {'meets' if chance_ok else 'misses'} gamma = "
+                f"{result.details['gamma']:g}"
+            )
         if args.gantt:
             print(f"gantt: {args.gantt}")
-    return 0 if result.status in ("optimal", "limit") and check.ok else 1
+    failed = []
+    if result.status not in ("optimal", "limit"):
+        failed.append(f"solver status {result.status}: {result.message}")
+    if not check.ok:
+        failed.append(f"check: {check.summary()}")
+    if chance_ok is False:
+        failed.append(f"Monte Carlo misses gamma = {result.details['gamma']:g}")
+    if failed:
+        print(f"esig: result not accepted: {'; '.join(failed)}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def finite_json(value: object) -> object:
+    """``value`` with every non-finite float as null: JSON (RFC 8259) has no Infinity or NaN
+    (a bound of -inf, a gap of inf, a makespan of an empty schedule)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite_json(v) for v in value]
+    return value
 
 
 def _json_default(value: object) -> object:
-    if isinstance(value, float) and not math.isfinite(value):
-        return str(value)
+    import numpy as np  # solver details may hold NumPy scalars
+
+    if isinstance(value, np.generic):
+        return finite_json(value.item())
     raise TypeError(type(value).__name__)
 
 

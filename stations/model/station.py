@@ -192,6 +192,8 @@ class Station:
                 raise StationsError(f"{attr}: {dup[0]!r} is listed twice")
             object.__setattr__(self, attr, values)
         object.__setattr__(self, "operations", tuple(self.operations))
+        if not self.operations:
+            raise StationsError("operations: empty; a station has at least one operation")
         index: dict[str, int] = {}
         for k, op in enumerate(self.operations):
             if not isinstance(op, Operation):
@@ -228,6 +230,7 @@ class Station:
                 )
             precedences.append((str(pair[0]), str(pair[1])))
         object.__setattr__(self, "precedences", tuple(precedences))
+        self.check_energy_range(self.deadline_s)
         try:
             self.base_order  # noqa: B018 - computes and caches; raises on a cycle
         except CycleFound as e:
@@ -240,6 +243,31 @@ class Station:
         self._check_zone_blocks_orderable()
 
     # ------------------------------------------------------------------ structure
+
+    def check_energy_range(self, deadline_s: float) -> None:
+        """Refuse a signature that overflows where the optimisers may place d_i.
+
+        g is convex, so g and g' are largest in size at an end of [d̲_i, min(d̄_i, t_d)]; both
+        must be finite floats there (ψ2 = 800 1/s makes e^(ψ2·d) inf already at d = 1 s, and
+        CasADi then fails inside its solver instead of saying which operation it was).
+
+        Raises:
+            StationsError: ``operations[k] 'id': signature overflows ...`` with the duration,
+                the value and ψ.
+        """
+        for k, op in enumerate(self.operations):
+            if op.signature is None:
+                continue
+            for d in (op.d_min_s, min(op.upper_duration_s, float(deadline_s))):
+                with np.errstate(over="ignore", invalid="ignore"):
+                    values = (float(op.energy_j(d)), float(op.signature.denergy_dd(d)))
+                if not all(math.isfinite(v) for v in values):
+                    raise StationsError(
+                        f"operations[{k}] {op.id!r}: signature overflows at d = {d:g} s "
+                        f"(g = {values[0]:g} J, g' = {values[1]:g} J/s, psi = "
+                        f"{list(op.signature.psi)}); give it a d_max_s where g is finite"
+                    )
+
     def index(self, operation_id: str) -> int:
         """Position of an operation in :attr:`operations`."""
         try:

@@ -34,7 +34,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import brentq
 
-from stations.errors import InfeasibleError, SolverSetupError
+from stations.errors import InfeasibleError, SolverSetupError, StationsError
 from stations.model.graph import (
     earliest_starts,
     predecessor_lists,
@@ -159,6 +159,13 @@ def build_energy_problem(
     n = len(ops)
     idx = station.index
     T = float(deadline_s)
+    station.check_energy_range(T)  # a signature finite up to the station's t_d, maybe not to T
+    if not any(op.is_timed for op in ops):
+        raise StationsError(
+            f"station {station.name}: no operation has an energy signature, so there is no "
+            "energy to optimise (a RAPID station folder takes them from its library.h5: make "
+            "one with esig signatures; --method makespan needs none)"
+        )
     if zone_orders is not None:
         zone_arcs: tuple[tuple[int, int], ...] = station.zone_arcs(zone_orders)
         open_pairs: tuple[tuple[ZoneBlock, ZoneBlock], ...] = ()

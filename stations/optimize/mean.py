@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 
 from stations.errors import InfeasibleError, SolverSetupError
-from stations.model.schedule import zone_orders_from_starts
+from stations.model.schedule import evaluate_schedule, zone_orders_from_starts
 from stations.model.station import Station
 from stations.optimize.energy_problem import (
     EnergyProblem,
@@ -21,7 +21,7 @@ from stations.optimize.energy_problem import (
     restore_feasibility,
 )
 from stations.optimize.makespan import solve_makespan
-from stations.optimize.result import OptimizationResult
+from stations.optimize.result import CHECK_TOLERANCE_S, OptimizationResult
 from stations.optimize.solver_output import captured_solver_output
 
 RELATIVE_GAP = 1e-6
@@ -131,8 +131,9 @@ def solve_mean_problem(
         raise InfeasibleError(f"mean: BONMIN reports the problem infeasible ({status_text})")
     durations, starts = extract_schedule(problem, sol)
     zone_orders = zone_orders_from_starts(station, starts)
-    if ok:
-        durations, starts = restore_feasibility(station, durations, zone_orders, problem.deadline_s)
+    # A result stopped at BONMIN's limit is restored too: its durations and starts are printed
+    # and checked with the same tolerance as an optimal one.
+    durations, starts = restore_feasibility(station, durations, zone_orders, problem.deadline_s)
     energy = station.energy_j(durations)
     if ok:
         status = "optimal"
@@ -149,6 +150,13 @@ def solve_mean_problem(
         status = "limit" if "LIMIT" in status_text.upper() else "error"
         bound = float("-inf")
         message = f"BONMIN B-BB: {status_text}; no optimality proof"
+        if status == "limit" and not evaluate_schedule(
+            station, durations, zone_orders, starts, deadline_s=problem.deadline_s,
+            tolerance_s=CHECK_TOLERANCE_S,
+        ).ok:  # fmt: skip
+            # "limit" promises a feasible schedule; stopped before one was found, it is none
+            status = "error"
+            message += " and no feasible schedule found before the limit"
     return OptimizationResult(
         method="mean",
         status=status,

@@ -13,6 +13,12 @@ from stations.model.station import Station
 STATUSES = ("optimal", "limit", "infeasible", "error")
 
 
+#: The accuracy every result's durations and starts claim, and are checked with [s]: the
+#: deterministic methods restore exact feasibility (``restore_feasibility``: earliest starts,
+#: the deadline met to 1e-12·t_d of rounding), so 1e-9 s leaves room for rounding only.
+CHECK_TOLERANCE_S = 1e-9
+
+
 @dataclass(frozen=True)
 class OptimizationResult:
     """What a method (``timing``, ``mean``, ``makespan``) returns.
@@ -66,20 +72,40 @@ class OptimizationResult:
         """max_i (S_i + d_i + E[E_i]) of the result's times [s]."""
         return self.check().makespan_s
 
-    def check(self, tolerance_s: float = 1e-6) -> ScheduleEvaluation:
-        """Evaluate the result's durations, starts and zone orders independently."""
+    @property
+    def is_chance_constrained(self) -> bool:
+        """The deadline is met with probability γ (2.4), not always: a stochastic method."""
+        return "gamma" in self.details
+
+    def check(self, tolerance_s: float = CHECK_TOLERANCE_S) -> ScheduleEvaluation:
+        """Evaluate the result's durations, starts and zone orders independently.
+
+        Every constraint is checked to :data:`CHECK_TOLERANCE_S`, the accuracy the result's
+        printed numbers claim. The deadline is checked as ``makespan ≤ t_d`` for the
+        deterministic methods only: a chance-constrained result meets it with probability γ,
+        which :meth:`meets_chance_constraint` checks by its Monte Carlo run.
+        """
         return evaluate_schedule(
             self.station,
             self.durations_s,
             self.zone_orders,
             self.starts_s,
-            deadline_s=self.deadline_s,
+            deadline_s=None if self.is_chance_constrained else self.deadline_s,
             tolerance_s=tolerance_s,
         )
 
+    def meets_chance_constraint(self) -> bool | None:
+        """Whether the Monte Carlo check is consistent with P(T ≤ t_d) ≥ γ: the upper end of
+        its Wilson 95 % interval reaches γ. None when the result is not chance-constrained or
+        ran no Monte Carlo check."""
+        if not self.is_chance_constrained or "mc_interval" not in self.details:
+            return None
+        return float(self.details["mc_interval"][1]) >= float(self.details["gamma"])
+
     def max_constraint_violation(self) -> float:
-        """Largest violated constraint of the result [s]; 0 when feasible (within 1e-9 s)."""
-        return self.check(tolerance_s=1e-9).max_violation_s()
+        """Largest violated constraint of the result [s]; 0 when feasible (within
+        :data:`CHECK_TOLERANCE_S`)."""
+        return self.check().max_violation_s()
 
     def to_json_dict(self) -> dict[str, Any]:
         """The object ``esig optimize --json`` prints."""

@@ -237,10 +237,22 @@ def load_rapid_station(path: str | Path, library=None) -> RapidStation:
                 f"{description.folder / DESCRIPTION_FILE}: library "
                 f"{description.library!r} not found"
             )
-        library = SignatureLibrary.load(found[0]) if found else None
+        library_path = found[0] if found else None
+        library = SignatureLibrary.load(library_path) if found else None
     elif not isinstance(library, SignatureLibrary):
+        library_path = library
         library = SignatureLibrary.load(library)
+    else:
+        library_path = "the library given"
     signatures = library_signatures(library, robots, description) if library is not None else {}
+    if library is not None and not signatures:
+        some = sorted({f"{s.robot}/{s.operation_id}" for s in library})[:3]
+        raise StationFileError(
+            f"{library_path}: no signature matches a move operation of "
+            f"{description.folder} (the library holds {len(library)}, e.g. "
+            f"{', '.join(some) or 'none'}; the station's are robot or model / operation, e.g. "
+            f"{robots[0].robot}/{next(iter(move_operation_ids(robots[0])), '-')})"
+        )
     durations: dict[str, float] = {}
     missing = [r for r in robots if any(i not in signatures for i in move_operation_ids(r))]
     if missing:
