@@ -417,6 +417,7 @@ def _child_group(parent, name: str, where: list[str]):
     """``parent[name]``, which must be a group; ``where[0]`` becomes its HDF5 path."""
     import h5py
 
+    where[0] = parent.name  # a missing child is reported at its parent
     child = parent[name]
     where[0] = child.name
     if not isinstance(child, h5py.Group):
