@@ -125,9 +125,14 @@ def check_outputs(
             otherwise :func:`check_writable`'s and :func:`check_folder_writable`'s errors.
     """
     read: list[Path] = []
+    read_folders: list[Path] = []
     for item in inputs:
         p = Path(item)
-        read += sorted(q for q in p.iterdir() if q.is_file()) if p.is_dir() else [p]
+        if p.is_dir():
+            read_folders.append(p)
+            read += sorted(q for q in p.iterdir() if q.is_file())
+        else:
+            read.append(p)
     written: list[tuple[str, Path]] = []
     for option, path in outputs:
         if path is None:
@@ -147,9 +152,11 @@ def check_outputs(
         if path is None:
             continue
         folder = Path(path)
-        for p in read:
+        for p in read + read_folders:
             if _same_file(folder, p):
-                raise OutputError(f"{option} {folder}: is the input {p}")
+                raise OutputError(
+                    f"{option} {os.fspath(path)}: is the input {p}; esig never writes over an input"
+                )
         check_folder_writable(folder, option)
 
 
