@@ -46,6 +46,12 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def one_line(error: Exception) -> str:
+    """The error's message on one line: a line break a file smuggled into it (a field name, a
+    value) is shown escaped, as the readers' messages quote such values anyway."""
+    return str(error).replace("\r", "\\r").replace("\n", "\\n")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``esig`` with ``argv`` (default: ``sys.argv[1:]``) and return the exit code."""
     parser = build_parser()
@@ -53,12 +59,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args._run(args))
     except (RobotsError, SigfitError, StationsError) as e:
-        print(f"esig: error: {e}", file=sys.stderr)
+        print(f"esig: error: {one_line(e)}", file=sys.stderr)
         return 2
     except BrokenPipeError:
         return 0
     except OSError as e:  # an output path that cannot be written, a file that vanished
-        print(f"esig: error: {e}", file=sys.stderr)
+        print(f"esig: error: {one_line(e)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("esig: interrupted", file=sys.stderr)

@@ -52,7 +52,7 @@ def station_from_dict(data: Any, source: str = "<station>") -> Station:
     for key in data:
         if key not in TOP_FIELDS and key not in OPTIONAL_TOP_FIELDS:
             allowed = ", ".join(TOP_FIELDS + OPTIONAL_TOP_FIELDS)
-            raise fail(f"{key}: unknown field (allowed: {allowed})")
+            raise fail(f"{field_name(key)}: unknown field (allowed: {allowed})")
     for key in ("robots", "zones", "operations", "precedences"):
         if not isinstance(data[key], list):
             raise fail(f"{key}: {_short(data[key])} is not a list")
@@ -98,7 +98,7 @@ def _operation_from_dict(raw: Any) -> Operation:
     for key in raw:
         if key not in OPERATION_FIELDS and key not in OPTIONAL_OPERATION_FIELDS:
             raise StationsError(
-                f"{key}: unknown field (allowed: "
+                f"{field_name(key)}: unknown field (allowed: "
                 f"{', '.join(OPERATION_FIELDS + OPTIONAL_OPERATION_FIELDS)})"
             )
     signature = _optional_object(raw, "signature", _signature_from_dict)
@@ -129,7 +129,9 @@ def _signature_from_dict(raw: Any) -> Exp2Signature:
         raise StationsError("psi: missing (need [ψ1, ψ2, ψ3, ψ4])")
     for key in raw:
         if key not in SIGNATURE_FIELDS:
-            raise StationsError(f"{key}: unknown field (allowed: {', '.join(SIGNATURE_FIELDS)})")
+            raise StationsError(
+                f"{field_name(key)}: unknown field (allowed: {', '.join(SIGNATURE_FIELDS)})"
+            )
     psi = raw["psi"]
     if not isinstance(psi, list):
         raise StationsError(f"psi: {_short(psi)} is not a list of 4 numbers")
@@ -169,6 +171,13 @@ def save_station(station: Station, path: str | os.PathLike, **provenance_extra: 
     with atomic_output(path) as tmp:
         tmp.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
     return path
+
+
+def field_name(key: Any) -> str:
+    """A field name from a file, for a message: as written when it is a plain name, quoted
+    (escapes shown) when it holds anything else, so a message stays one line."""
+    text = str(key)
+    return text if text.isidentifier() else repr(text)
 
 
 def _short(value: Any) -> str:
