@@ -372,25 +372,25 @@ CASES: tuple[Case, ...] = (
         ("plan", "m.mod", "-o", "m.mod"),
         "-o m.mod: is the input",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "plan_output_dot_slash",
         ("plan", "m.mod", "-o", "./m.mod"),
         "-o ./m.mod: is the input",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "run_output_symlink",
         ("run", "m.mod", "-o", "link.mod"),
         "-o link.mod: is the input",
         {"m.mod": _symlink},
-    ),  # fmt: skip
+    ),
     Case(
         "run_plot_folder_is_input",
         ("run", "m.mod", "--plot", "m.mod"),
         "--plot m.mod: is the input",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "signatures_output_is_input",
         ("signatures", "m.mod", "--robot", "synthetic", "-o", "m.mod"),
@@ -427,47 +427,47 @@ CASES: tuple[Case, ...] = (
         ("run", "m.mod", "-o", "nodir/x.h5"),
         "-o nodir/x.h5: folder nodir does not exist",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "plan_output_is_folder",
         ("plan", "m.mod", "-o", "d"),
         "-o d: is a folder",
         {"m.mod": GOOD_RAPID, "d": _folder("d")},
-    ),  # fmt: skip
+    ),
     Case(
         "signatures_plots_is_file",
         ("signatures", "m.mod", "--robot", "synthetic", "-o", "lib.h5", "--plots", "m.mod"),
         "--plots m.mod: is the input",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "demo_output_exists_as_file", ("demo", "-o", "f.txt"), "-o f.txt: is a file", {"f.txt": "x"}
-    ),  # fmt: skip
+    ),
     # -- arguments, checked before any work -------------------------------------------------------
     Case(
         "run_negative_seed",
         ("run", "m.mod", "--seed", "-1"),
         "--seed: -1 is outside",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "run_huge_seed",
         ("run", "m.mod", "--seed", str(2**64)),
         "is outside [0, 2**63 - 1]",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "signatures_text_seed",
         ("signatures", "m.mod", "--robot", "synthetic", "-o", "l.h5", "--seed", "abc"),
         "'abc' is not an integer seed",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "run_bogus_dataset",
         ("run", "m.mod", "--datasets", "simulated,bogus"),
         "unknown data set 'bogus'",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "signatures_bogus_dataset",
         (
@@ -482,7 +482,7 @@ CASES: tuple[Case, ...] = (
         ),
         "unknown data set 'bogus'",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "signatures_fit_dataset_not_run",
         (
@@ -499,55 +499,73 @@ CASES: tuple[Case, ...] = (
         ),
         "data set 'measured' is not among those run",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "signatures_zero_points",
         ("signatures", "m.mod", "--robot", "synthetic", "-o", "lib.h5", "--points", "0"),
         "--points: 0 is not >= 1",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "signatures_bad_slowdowns",
         ("signatures", "m.mod", "--robot", "synthetic", "-o", "lib.h5", "--slowdowns", "0.5"),
         "--slowdowns '0.5'",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "signatures_bad_param",
         ("signatures", "m.mod", "--robot", "synthetic", "-o", "lib.h5", "--param", "speed"),
         "--param 'speed'",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
+    Case(
+        "signatures_unknown_robot",
+        ("signatures", "m.mod", "--robot", "bogus", "-o", "lib.h5", "--workers", "1"),
+        "unknown robot 'bogus'",
+        {"m.mod": GOOD_RAPID},
+    ),
+    Case(
+        "signatures_unknown_tool",
+        ("signatures", "m.mod", "--robot", "irb6640", "--tool", "bogus", "-o", "lib.h5"),
+        "has no tool 'bogus'",
+        {"m.mod": GOOD_RAPID},
+    ),
+    Case(
+        "demo_output_is_the_station_folder",
+        ("demo", "--station", "st", "-o", "./st"),
+        "-o ./st: is the input st",
+        rapid_station(DESCRIPTION),
+    ),
     Case(
         "plan_zero_rate",
         ("plan", "m.mod", "--rate", "0"),
         "--rate: 0 is not > 0",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "plan_huge_rate",
         ("plan", "m.mod", "--rate", "1e9"),
         "Hz is above 10000 Hz",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "plan_nan_rate",
         ("plan", "m.mod", "--rate", "nan"),
         "'nan' is not a finite number",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "plan_negative_weld",
         ("plan", "m.mod", "--weld-time", "-1"),
         "-1 is negative",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     Case(
         "plan_unknown_robot",
         ("plan", "m.mod", "--robot", "irb9999"),
         "irb9999",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
     optimize_case(
         "optimize_negative_deadline", station(), "--deadline: -5.0 s", "--deadline", "-5"
     ),
@@ -581,7 +599,7 @@ CASES: tuple[Case, ...] = (
         ("plan", "m.mod", "--colour"),
         "unrecognized arguments: --colour",
         {"m.mod": GOOD_RAPID},
-    ),  # fmt: skip
+    ),
 )
 
 #: Cases also run as a subprocess of the installed CLI (one per input class; ~1 s each).
