@@ -85,3 +85,28 @@ def test_unknown_method_lists_the_known_ones() -> None:
     assert list(METHODS)[:3] == ["timing", "mean", "makespan"]
     with pytest.raises(StationsError, match="method mean: does not take option"):
         optimize(shared_zone_station(), "mean", gamma=0.9)
+
+
+def _strict_json(text: str):
+    """json.loads that refuses NaN and Infinity, which RFC 8259 does not have."""
+
+    def refuse(name):
+        raise ValueError(f"{name} in the output")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_a_chance_constrained_result_exits_0_when_its_monte_carlo_meets_gamma(capsys) -> None:
+    from robots.assets import ASSETS_DIR
+
+    station = str(ASSETS_DIR / "stations" / "b1.json")
+    argv = ["optimize", station, "--method", "normal", "--gamma", "0.3", "--mc", "5000"]
+    assert main([*argv, "--json"]) == 0
+    out = _strict_json(capsys.readouterr().out)  # a bound of -inf is null, not -Infinity
+    lo, hi = out["mc_interval"]
+    # the exit code follows the Monte Carlo check: its Wilson 95 % interval reaches gamma
+    assert out["check"]["meets_gamma"] is True and hi >= 0.3
+    assert out["check"]["ok"] is True  # precedences and zones; the deadline is P >= gamma
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    assert "meets gamma = 0.3" in captured.out and captured.err == ""
