@@ -3,6 +3,13 @@
 from __future__ import annotations
 
 
+def field_name(key: object) -> str:
+    """A field name read from a file, for a message: as written when it is a plain name,
+    quoted (escapes shown) when it holds anything else, so that a message stays one line."""
+    text = str(key)
+    return text if text.isidentifier() else repr(text)
+
+
 class StationsError(Exception):
     """Base of every error raised by :mod:`stations`."""
 

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from robots.provenance import atomic_output, provenance
-from stations.errors import StationFileError, StationsError
+from stations.errors import StationFileError, StationsError, field_name
 from stations.formats.json_file import read_json
 from stations.model.energy import Exp2Signature
 from stations.model.station import Operation, Station
@@ -171,13 +171,6 @@ def save_station(station: Station, path: str | os.PathLike, **provenance_extra: 
     with atomic_output(path) as tmp:
         tmp.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
     return path
-
-
-def field_name(key: Any) -> str:
-    """A field name from a file, for a message: as written when it is a plain name, quoted
-    (escapes shown) when it holds anything else, so a message stays one line."""
-    text = str(key)
-    return text if text.isidentifier() else repr(text)
 
 
 def _short(value: Any) -> str:

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from stations.errors import StationsError
+from stations.errors import StationsError, field_name
 
 
 def _finite(name: str, value: Any) -> float:
@@ -162,7 +162,9 @@ def stochastic_from_dict(data: Any) -> Distribution:
             raise StationsError(f"{key}: missing (a {dist} distribution needs {', '.join(wanted)})")
     extra = sorted(set(data) - set(wanted) - {"dist"})
     if extra:
-        raise StationsError(f"{extra[0]!r}: unknown field for dist {dist!r} (allowed: {wanted})")
+        raise StationsError(
+            f"{field_name(extra[0])}: unknown field for dist {dist!r} (allowed: {wanted})"
+        )
     if dist == "normal":
         return NormalDuration(data["mean"], data["std"])
     if dist == "uniform":

@@ -533,7 +533,7 @@ CASES: tuple[Case, ...] = (
     Case(
         "demo_output_is_the_station_folder",
         ("demo", "--station", "st", "-o", "./st"),
-        "-o ./st: is the input st",
+        "-o st: is the input st",  # the demo's settings hold a Path: "./" is dropped
         rapid_station(DESCRIPTION),
     ),
     Case(
