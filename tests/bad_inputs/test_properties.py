@@ -231,17 +231,19 @@ def test_damaged_libraries_load_or_give_one_library_error(profile, tmp_path):
     source = tmp_path / "good.h5"
     SignatureLibrary(_two_signatures(), [], {"seed": 1}).save(source)
     objects = _library_objects(source)
+    # HDF5 itself refuses NUL in attribute names and strings: the damage stays writable
+    no_nul = st.characters(blacklist_characters="\x00")
     attr_values = st.one_of(
         st.integers(-5, 5),
         st.floats(allow_nan=True),
-        st.text(max_size=6),
+        st.text(no_nul, max_size=6),
         st.just(np.zeros(2)),
     )
 
     @given(
         st.sampled_from(objects),
         st.sampled_from(["delete", "attribute", "drop_attribute"]),
-        st.text(min_size=1, max_size=12),
+        st.text(no_nul, min_size=1, max_size=12),
         attr_values,
     )
     def check(name, action, attr, value):
