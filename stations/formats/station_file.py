@@ -14,7 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from robots.provenance import atomic_output, provenance
-from stations.errors import StationFileError, StationsError
+from stations.errors import StationFileError, StationsError, field_name
+from stations.formats.json_file import read_json
 from stations.model.energy import Exp2Signature
 from stations.model.station import Operation, Station
 from stations.model.stochastic import stochastic_from_dict
@@ -30,19 +31,11 @@ def load_station(path: str | os.PathLike) -> Station:
     """Read and validate a station file.
 
     Raises:
-        StationFileError: unreadable file, invalid JSON (with line and column), or an invalid
-            field (with its path and value).
+        StationFileError: unreadable file, not UTF-8, invalid or too deeply nested JSON
+            (with line and column), or an invalid field (with its path and value).
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise StationFileError(f"{path}: cannot read ({e.strerror or e})") from e
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise StationFileError(f"{path}:{e.lineno}:{e.colno}: invalid JSON: {e.msg}") from e
-    return station_from_dict(data, source=str(path))
+    return station_from_dict(read_json(path), source=str(path))
 
 
 def station_from_dict(data: Any, source: str = "<station>") -> Station:
@@ -59,7 +52,7 @@ def station_from_dict(data: Any, source: str = "<station>") -> Station:
     for key in data:
         if key not in TOP_FIELDS and key not in OPTIONAL_TOP_FIELDS:
             allowed = ", ".join(TOP_FIELDS + OPTIONAL_TOP_FIELDS)
-            raise fail(f"{key}: unknown field (allowed: {allowed})")
+            raise fail(f"{field_name(key)}: unknown field (allowed: {allowed})")
     for key in ("robots", "zones", "operations", "precedences"):
         if not isinstance(data[key], list):
             raise fail(f"{key}: {_short(data[key])} is not a list")
@@ -105,7 +98,7 @@ def _operation_from_dict(raw: Any) -> Operation:
     for key in raw:
         if key not in OPERATION_FIELDS and key not in OPTIONAL_OPERATION_FIELDS:
             raise StationsError(
-                f"{key}: unknown field (allowed: "
+                f"{field_name(key)}: unknown field (allowed: "
                 f"{', '.join(OPERATION_FIELDS + OPTIONAL_OPERATION_FIELDS)})"
             )
     signature = _optional_object(raw, "signature", _signature_from_dict)
@@ -136,7 +129,9 @@ def _signature_from_dict(raw: Any) -> Exp2Signature:
         raise StationsError("psi: missing (need [ψ1, ψ2, ψ3, ψ4])")
     for key in raw:
         if key not in SIGNATURE_FIELDS:
-            raise StationsError(f"{key}: unknown field (allowed: {', '.join(SIGNATURE_FIELDS)})")
+            raise StationsError(
+                f"{field_name(key)}: unknown field (allowed: {', '.join(SIGNATURE_FIELDS)})"
+            )
     psi = raw["psi"]
     if not isinstance(psi, list):
         raise StationsError(f"psi: {_short(psi)} is not a list of 4 numbers")
