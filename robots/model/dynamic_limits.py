@@ -563,12 +563,23 @@ class PathTorque:
             )
         return cls(np.asarray(s, dtype=float), a, b, lower, upper)
 
+    def __post_init__(self) -> None:
+        # (a, b, lower, upper) side by side, and their steps and the grid's steps per interval:
+        # the planner interpolates them ~100 times per move at ~1000 samples each, and one
+        # gather of the stacked rows costs a quarter of four (the same doubles: x[i+1] - x[i]
+        # and s[i+1] - s[i] are the subtractions the interpolation made before).
+        rows = np.stack([self.a, self.b, self.lower, self.upper], axis=1)  # (n, 4, n_joints)
+        object.__setattr__(self, "_rows", rows[:-1])
+        object.__setattr__(self, "_steps", rows[1:] - rows[:-1])
+        object.__setattr__(self, "_ds", self.s[1:] - self.s[:-1])
+
     def at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(a, b, lower, upper) interpolated at ``s``. Each shape (len(s), n_joints)."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
         i = np.clip(np.searchsorted(self.s, s, side="right") - 1, 0, len(self.s) - 2)
-        w = np.clip((s - self.s[i]) / (self.s[i + 1] - self.s[i]), 0.0, 1.0)[:, None]
-        return tuple(x[i] + w * (x[i + 1] - x[i]) for x in (self.a, self.b, self.lower, self.upper))
+        w = np.clip((s - self.s[i]) / self._ds[i], 0.0, 1.0)[:, None, None]
+        out = self._rows[i] + w * self._steps[i]
+        return out[:, 0], out[:, 1], out[:, 2], out[:, 3]
 
     def ratio(self, s: np.ndarray, sd: np.ndarray, sdd: np.ndarray) -> float:
         """Largest (a·s̈ + b·ṡ²)/bound over the samples and joints: ≤ 1 keeps the torque

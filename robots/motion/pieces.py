@@ -130,11 +130,21 @@ class SProfile:
         lo, hi = 0.0, self.duration_s
         for _ in range(60):
             mid = 0.5 * (lo + hi)
-            if self.evaluate(np.array([mid]))[0][0] >= s_target:
+            if self._position_at(mid) >= s_target:
                 hi = mid
             else:
                 lo = mid
         return hi
+
+    def _position_at(self, t: float) -> float:
+        """s(t) for one instant: :meth:`evaluate`'s position in scalar arithmetic (the same
+        operations, so the same double), without its array set-up."""
+        k = self.time_scale
+        tl = min(max(float(t) / k, 0.0), float(self.t_starts[-1]))
+        j = int(np.searchsorted(self.t_starts, tl, side="right")) - 1
+        j = min(max(j, 0), len(self.sections) - 1)
+        s = float(self.s_starts[j]) + self.sections[j].at_time(tl - float(self.t_starts[j]))[0][0]
+        return min(max(s, 0.0), self.length)
 
 
 @dataclass(frozen=True, eq=False)
