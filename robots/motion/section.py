@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
 
 import numpy as np
@@ -61,8 +62,59 @@ def fourth_derivative(spline):
     return lambda s: np.zeros((len(np.atleast_1d(s)), spline.c.shape[-1]))
 
 
+def path_key(derivs, lim: MoveLimits) -> bytes:
+    """A digest of everything a section check depends on besides the section's own profile:
+    the joint path's derivative spline (q′, whose derivatives are q″ and q‴) and the limits,
+    torque bound included. Equal digests: equal checks (:func:`profile_stretch`)."""
+    h = hashlib.blake2b(digest_size=16)
+    d1 = derivs[0]
+    arrays = [d1.t, d1.c, np.array([float(d1.k)])]
+    arrays += [lim.max_velocity_rad_s, lim.max_acceleration_rad_s2, lim.max_jerk_rad_s3]
+    if lim.torque is not None:
+        t = lim.torque
+        arrays += [t.s, t.a, t.b, t.lower, t.upper]
+    for a in arrays:
+        h.update(np.ascontiguousarray(a, dtype=float).tobytes())
+        h.update(repr(np.shape(a)).encode())
+    return h.digest()
+
+
+class Memo:
+    """Results of a pure function of the planner in this process, by a key that determines
+    them, so a hit returns the value a new computation would. Bounded: the oldest half goes
+    when it is full."""
+
+    def __init__(self, max_entries: int) -> None:
+        self.max_entries = max_entries
+        self.entries: dict = {}
+
+    def get(self, key, compute) -> float:
+        value = self.entries.get(key)
+        if value is None:
+            if len(self.entries) >= self.max_entries:
+                for old in list(self.entries)[: self.max_entries // 2]:
+                    del self.entries[old]
+            value = self.entries[key] = compute()
+        return value
+
+
+#: :func:`profile_stretch` results, by the path (:func:`path_key`), the section's start, its
+#: limits, the maxima of its derivatives and its ruckig profile (every phase's duration, jerk
+#: and start state). The planner checks the same section profile again and again: the rungs
+#: of a section's ladder from rest to rest at every setting of a sweep where the section's
+#: limits do not change (a v_tcp sweep leaves a corner's joint-limited rungs as they are), and
+#: the whole cycle an operation comes from. Entries are ~300 bytes.
+_STRETCHES = Memo(100_000)
+
+
 def profile_stretch(
-    traj: ruckig.Trajectory, s0: float, derivs, maxima, limits, lim: MoveLimits
+    traj: ruckig.Trajectory,
+    s0: float,
+    derivs,
+    maxima,
+    limits,
+    lim: MoveLimits,
+    key: bytes | None = None,
 ) -> float:
     """How much section profile s(t) must be stretched in time to keep every joint limit
     and, for a path with a torque bound (``lim.torque``), the torque bound.
@@ -81,10 +133,24 @@ def profile_stretch(
     most 0.4 % of the limits. This chain is sound: jerk everywhere ≤ r_j·j_max, hence the
     acceleration between samples (≤ r_a·a_max), hence the velocity (≤ r_v·v_max); the
     profile stretched by c has q̇/c, q̈/c², q⃛/c³, all within the limits.
+
+    ``key``: the path's :func:`path_key`; given it, a check made before in this process is
+    not made again.
     """
     prof = traj.profiles[0][0]
     if prof.brake.duration > 0.0 or prof.accel.duration > 0.0:
         return math.inf
+    if key is not None:
+        memo_key = (
+            key,
+            float(s0),
+            tuple(limits),
+            np.concatenate([np.ravel(m) for m in maxima]).tobytes(),
+            *(tuple(x) for x in (prof.t, prof.j, prof.p, prof.v, prof.a)),
+        )
+        return _STRETCHES.get(
+            memo_key, lambda: profile_stretch(traj, s0, derivs, maxima, limits, lim)
+        )
     v, a_up, a_down, j = limits
     a_top = max(a_up, a_down)
     m2, m3, m4 = maxima

@@ -13,8 +13,10 @@ from robots.motion.move_limits import MoveLimits
 from robots.motion.pieces import SProfile
 from robots.motion.scurve import rest_to_rest_time
 from robots.motion.section import (
+    Memo,
     boundary_speeds,
     fourth_derivative,
+    path_key,
     profile_stretch,
     section_profile,
 )
@@ -31,6 +33,11 @@ _ACC_FRACTIONS = np.array([1.0, 0.7, 0.5, 0.35, 0.25, 0.15, 0.1, 0.05])
 _SPEED_FRACTIONS = 1.0 - np.arange(64) / 64.0
 
 
+#: :func:`_section_limits` before the TCP limit, by (:func:`path_key`, section start, end):
+#: the same at every setting of a v_tcp sweep, which changes only that limit.
+_JOINT_LIMITED = Memo(20_000)
+
+
 def _section_limits(
     d1: np.ndarray,
     d2: np.ndarray,
@@ -39,6 +46,7 @@ def _section_limits(
     length: float,
     lim: MoveLimits,
     torque_rows: tuple | None = None,
+    key: tuple | None = None,
 ) -> tuple[float, float, float]:
     """Constant path limits (V, A, J) of a section that keep every joint inside its limits.
 
@@ -58,7 +66,14 @@ def _section_limits(
     Args:
         d1, d2, d3: q1, q2, q3 at the section's samples. Shape (n, dof).
         torque_rows: (|a|, |b|, room) at the samples, or None. Each shape (n, dof).
+        key: what determines (V*, A*, J*) besides ``v_path`` (path, section), or None; given
+            it, limits found before in this process are not searched again.
     """
+    if key is not None:
+        v, a, j = _JOINT_LIMITED.get(
+            key, lambda: _section_limits(d1, d2, d3, math.inf, length, lim, torque_rows)
+        )
+        return min(v_path, v), a, j
     m1 = np.abs(d1) * DERIVATIVE_MARGIN
     m2 = np.abs(d2) * DERIVATIVE_MARGIN
     m3 = np.abs(d3) * DERIVATIVE_MARGIN
@@ -236,6 +251,7 @@ def time_law(
     m = len(bounds) - 1
     lengths = np.diff(bounds)
     d4 = fourth_derivative(spline)
+    memo = path_key(derivs, lim)
     ladders = []
     samples = []
     for k in range(m):
@@ -244,7 +260,9 @@ def time_law(
         v_path = float(np.min(path.speed_limit(ss)))
         rows = None if lim.torque is None else lim.torque.room(ss)
         try:
-            v0, a0, j0 = _section_limits(d1, d2, d3, v_path, float(lengths[k]), lim, rows)
+            v0, a0, j0 = _section_limits(
+                d1, d2, d3, v_path, float(lengths[k]), lim, rows, (memo, bounds[k], bounds[k + 1])
+            )
         except MotionError as e:
             raise MotionError(f"{label}: {e} at s = {bounds[k]:.4f}") from None
         safe = (v0, a0, a0, j0)
@@ -264,6 +282,7 @@ def time_law(
                 lim,
                 k,
                 label,
+                memo,
             )
         )
     rung = [0] * m
@@ -281,7 +300,7 @@ def time_law(
             key = (limits[k], float(b[k]), float(b[k + 1]))
             if key not in checked:
                 checked[key] = profile_stretch(
-                    sections[k], bounds[k], derivs, samples[k], limits[k], lim
+                    sections[k], bounds[k], derivs, samples[k], limits[k], lim, memo
                 )
             stretch = checked[key]
             if stretch > 1.0:
@@ -292,14 +311,14 @@ def time_law(
         if not failed:
             break
     sections, b = _faster_rungs(
-        ladders, rung, lengths, v_start, bounds, derivs, samples, lim, checked, label
+        ladders, rung, lengths, v_start, bounds, derivs, samples, lim, checked, label, memo
     )
     t_starts = np.concatenate([[0.0], np.cumsum([float(s.duration) for s in sections])])
     return SProfile(bounds, t_starts, tuple(sections), v_start=float(b[0]))
 
 
 def _faster_rungs(
-    ladders, rung, lengths, v_start, bounds, derivs, samples, lim, checked, label
+    ladders, rung, lengths, v_start, bounds, derivs, samples, lim, checked, label, memo
 ) -> tuple[list, np.ndarray]:
     """The sections after a sweep over every other rung of each section.
 
@@ -329,7 +348,9 @@ def _faster_rungs(
             return 0.0
         key = (limits[k], float(b[k]), float(b[k + 1]))
         if key not in checked:
-            checked[key] = profile_stretch(secs[k], bounds[k], derivs, samples[k], limits[k], lim)
+            checked[key] = profile_stretch(
+                secs[k], bounds[k], derivs, samples[k], limits[k], lim, memo
+            )
         return checked[key]
 
     def attempt(limits, t_best):

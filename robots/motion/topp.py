@@ -209,7 +209,16 @@ def limit_candidates(
 
 
 def stretched_ladder(
-    candidates, safe, length: float, s0: float, derivs, maxima, lim: MoveLimits, k: int, label: str
+    candidates,
+    safe,
+    length: float,
+    s0: float,
+    derivs,
+    maxima,
+    lim: MoveLimits,
+    k: int,
+    label: str,
+    memo: bytes | None = None,
 ) -> list[tuple]:
     """Section limits to try in turn: each candidate made to hold from rest to rest.
 
@@ -220,12 +229,14 @@ def stretched_ladder(
     not faster than the sound limits dropped), then the sound limits ``safe`` (V capped by
     the TCP limit) last. The choice depends continuously on the speed data, except where a
     section's profile between moving boundaries fails its check and steps down.
+    ``memo``: the path's :func:`robots.motion.section.path_key` (checks made before are
+    reused).
     """
     t_safe = float(section_profile(safe, 0.0, 0.0, length, k, label).duration)
     rungs = []
     for cand in candidates:
         traj = section_profile(cand, 0.0, 0.0, length, k, label)
-        c = profile_stretch(traj, s0, derivs, maxima, cand, lim)
+        c = profile_stretch(traj, s0, derivs, maxima, cand, lim, memo)
         if not math.isfinite(c):
             continue
         if c > 1.0:
