@@ -358,11 +358,23 @@ def _execute(
         # Preparing (the real robot plans each whole program once) runs in the workers too.
         pending = {i: submit(_prepare, prepare_task(i)) for i in need}
         contexts = {i: f.result() for i, f in pending.items()}
-        futures = [submit(run_unit, u) for u in units(contexts)]
+        # Longest first, so that the last unit to start is a short one and no worker idles
+        # while one long sweep finishes (the journal and the library keep the fixed order).
+        futures = [
+            submit(run_unit, u) for u in sorted(units(contexts), key=_expected_cost, reverse=True)
+        ]
         for fut in completed(futures):
             record(fut.result())
     finally:
         close()
+
+
+def _expected_cost(unit: BatchUnit) -> float:
+    """A unit's expected planning cost, to order the pool's queue (only the order depends on
+    it). Estimated from profiles of Station A: a linear move's time law (TOPP-RA, section
+    ladders, checks) costs ~10x a joint move's ruckig profile, and a sweep plans each of its
+    moves ~15 times whatever the parameter."""
+    return sum(1.0 if ins.kind in ("MoveL", "SpotL") else 0.1 for ins in unit.operation.moves)
 
 
 def _assemble(

@@ -9,7 +9,7 @@ closing SpotL is a process step, not part of the move; thesis §4.1 for the data
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -24,6 +24,33 @@ from sigfit.operation import Operation
 # planner rounds a duration up to whole samples, so 250 Hz costs a quarter of 1 kHz and errs by
 # at most 4 ms (estimated: under 1 % of a 0.5 s spot-to-spot move).
 _SCAN_RATE_HZ = 250.0
+
+
+@functools.lru_cache(maxsize=32)  # a sweep's scan has at most ~8 settings before its first point
+def _timeline(
+    robot_name: str,
+    tool: str | None,
+    operation: Operation,
+    context: tuple[float, ...],
+    parameter: str,
+    value: float,
+):
+    """(robot as loaded, kinematics, timeline, final state) of one operation at one setting,
+    once per process: the scan plans a setting for its duration and the sweep plans the same
+    setting again for energy (its first point is a scan point), and the timeline does not
+    depend on the sample rate (``plan_instructions`` = this + ``sample_timeline``)."""
+    from robots.model.kinematics import build_kinematics
+    from robots.motion.load import loaded_robot
+    from robots.motion.planner import plan_timeline
+
+    instructions, settings = operation.with_parameter(parameter, value)
+    try:
+        robot = loaded_robot(cached_robot(robot_name, tool), instructions)
+        kin = build_kinematics(robot)
+        tl, state = plan_timeline(kin, robot, list(instructions), np.array(context), settings, 0.0)
+    except RobotsError as e:
+        raise SweepError(f"{operation.describe()}: {parameter} = {value:.6g}: {e}") from e
+    return robot, kin, tl, state
 
 
 @functools.lru_cache(maxsize=4)
@@ -97,37 +124,25 @@ class PipelineEvaluator:
     def scan_duration_s(
         self, operation: Operation, context: object, parameter: str, value: float
     ) -> float:
-        return self._plan(operation, context, parameter, value, _SCAN_RATE_HZ).duration_s
+        from robots.motion.sampling import sampled_duration_s
+
+        tl = self._timeline(operation, context, parameter, value)[2]
+        return sampled_duration_s(tl.t, _SCAN_RATE_HZ)
 
     def plan(
         self, operation: Operation, context: object, parameter: str, value: float
     ) -> PlannedPoint:
-        traj = self._plan(operation, context, parameter, value, self.sample_rate_hz)
+        from robots.motion.sampling import sample_timeline
+
+        robot, kin, tl, state = self._timeline(operation, context, parameter, value)
+        traj = replace(sample_timeline(kin, robot, tl, self.sample_rate_hz, state), tool=robot.tool)
         return PlannedPoint(parameter, float(value), traj.duration_s, traj)
 
-    def _plan(
-        self,
-        operation: Operation,
-        context: object,
-        parameter: str,
-        value: float,
-        sample_rate_hz: float,
-    ):
-        from robots.motion import plan_instructions
-
-        instructions, settings = operation.with_parameter(parameter, value)
-        try:
-            traj = plan_instructions(
-                list(instructions),
-                self.robot,
-                np.asarray(context),
-                settings=settings,
-                sample_rate_hz=sample_rate_hz,
-                weld_time_s=0.0,
-            )
-        except RobotsError as e:
-            raise SweepError(f"{operation.describe()}: {parameter} = {value:.6g}: {e}") from e
-        return traj
+    def _timeline(self, operation: Operation, context: object, parameter: str, value: float):
+        """The operation planned at one setting from standstill at ``context`` with
+        ``weld_time_s = 0`` (the module docstring), shared by the scan and the sweep."""
+        q0 = tuple(float(x) for x in np.asarray(context, dtype=float))
+        return _timeline(self.robot_name, self.tool, operation, q0, parameter, float(value))
 
     def run(self, planned: PlannedPoint, seed: int) -> dict[str, PointEnergy]:
         from robots.energy.run import run_trajectory

@@ -14,13 +14,24 @@ from robots.motion.timeline import Timeline
 from robots.motion.trajectory import PlannedInstruction, Trajectory
 
 
+def n_samples(total_s: float, rate_hz: float) -> int:
+    """Samples of a timeline of ``total_s`` [s] at ``rate_hz`` [Hz]: the last sample at or just
+    past the end (the duration rounds up to whole samples), at least two."""
+    return max(int(math.ceil(total_s * rate_hz - 1e-9)) + 1, 2)
+
+
+def sampled_duration_s(total_s: float, rate_hz: float) -> float:
+    """The duration of :func:`sample_timeline`'s trajectory [s], without sampling it (the
+    same double: its last sample time minus its first)."""
+    return float((n_samples(total_s, rate_hz) - 1) * (1.0 / rate_hz))
+
+
 def sample_timeline(
     kin: ArmKinematics, robot, tl: Timeline, rate_hz: float, end_state
 ) -> Trajectory:
     dt = 1.0 / rate_hz
     total = tl.t
-    n = int(math.ceil(total * rate_hz - 1e-9)) + 1
-    n = max(n, 2)
+    n = n_samples(total, rate_hz)
     t = np.arange(n) * dt
     dof = kin.dof
     q = np.empty((n, dof))
