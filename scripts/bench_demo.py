@@ -1,5 +1,5 @@
-"""Wall time and peak memory of ``esig demo`` (goal: <= 120 s and <= 2 GB on 2 cores, the
-machine the README's "a few minutes on 2 cores" promise is made for).
+"""Wall time and peak memory of ``esig demo`` (goal, issue 12: <= 60 s and <= 1 GB on 2
+cores).
 
     python scripts/bench_demo.py [--robots R3 R4] [--keep DIR]
 
@@ -10,13 +10,15 @@ folder and prints:
 - ``peak_rss_mb``: resource.getrusage(RUSAGE_CHILDREN).ru_maxrss — the largest resident set
   of any single waited-for descendant (the demo process or one of its worker processes), not
   the sum over processes running at the same time [MiB];
-- the demo's own phase timings from report.json.
+- the demo's own phase timings from report.json;
+- the load average before and after (other work on the cores slows every number).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -34,6 +36,8 @@ def main() -> int:
     cmd = [sys.executable, "-m", "stations", "demo", "-o", str(out)]
     if args.robots:
         cmd += ["--robots", *args.robots]
+    load = lambda: ", ".join(f"{x:.1f}" for x in os.getloadavg())  # noqa: E731
+    print(f"load average before {load()} on {os.cpu_count()} CPUs")
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     wall = time.perf_counter() - t0
@@ -42,8 +46,11 @@ def main() -> int:
         return proc.returncode
     rss_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0  # Linux: KiB
     report = json.loads((out / "report.json").read_text())
-    print(f"wall_s {wall:.1f}")
-    print(f"peak_rss_mb {rss_mb:.0f}  (ru_maxrss of the largest single child process)")
+    print(f"wall_s {wall:.1f}  (goal <= 60 s)")
+    print(
+        f"peak_rss_mb {rss_mb:.0f}  (ru_maxrss of the largest single child process; goal <= 1024)"
+    )
+    print(f"load average after {load()}")
     for k, v in report.get("timings_s", {}).items():
         print(f"  {k} {v:.1f}")
     st = report["station"]

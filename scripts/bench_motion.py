@@ -10,6 +10,7 @@ Usage: python scripts/bench_motion.py [program.mod]
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -80,10 +81,14 @@ def main() -> None:
     if topp_cost["calls"]:
         per_call = topp_cost["cpu_s"] / topp_cost["calls"]
         per_move = plan_s / n_moves
+        per_group = plan_s / topp_cost["calls"]
         print(
             f"planner {per_move * 1e3:.1f} ms per move vs bare TOPP-RA {per_call * 1e3:.1f} ms "
-            f"per call ({topp_cost['calls']} calls): ratio {per_move / per_call:.1f}"
+            f"per call ({topp_cost['calls']} calls): ratio {per_move / per_call:.1f}; planner "
+            f"per linear group (one TOPP-RA call each) {per_group * 1e3:.1f} ms: ratio "
+            f"{per_group / per_call:.1f}"
         )
+    print(f"load average {', '.join(f'{x:.1f}' for x in os.getloadavg())} on {os.cpu_count()} CPUs")
 
 
 if __name__ == "__main__":

@@ -1,13 +1,18 @@
-"""Benchmark of signature generation on the real pipeline (IRB 6640, station A).
+"""Benchmark: Station A's signature library as ``esig demo`` builds it, and with all data sets.
 
 Prints, in one run:
-- seconds per operation signature (one v_tcp sweep + fit, in-process, 1 worker);
-- the speed-up of 2 workers over 1 on the same batch;
-- the wall time of the library of station A (four IRB 6640 modules, about 90 moves in about
-  45 operations), 12 points, the three data sets, 2 workers. Goal: <= 30 s on 2 cores.
+- the wall time of the library the demo builds (stations.apps.demo._signatures: every move
+  operation of the station's modules, v_tcp and AccSet acc swept, the demo's span, the fitted
+  data set ``simulated`` only), ``--points`` points (12, issue 12), ``--workers`` workers
+  (2). Goal (issue 12): <= 20 s on 2 cores;
+- beside it, the same library with all three data sets (simulated, torque_based, measured),
+  what ``esig signatures`` builds by default;
+- the CPU time of this process and the load average before and after each run (other work
+  on the cores slows every number; a load above the core count means the figures are upper
+  bounds).
 
-Usage: python scripts/bench_signatures.py [--points 12] [--param v_tcp] [--modules DIR]
-The machine's load average is printed too: other work on the cores slows every number.
+Usage: python scripts/bench_signatures.py [--points 12] [--workers 2] [--station DIR]
+       [--fitted-only]
 """
 
 from __future__ import annotations
@@ -22,68 +27,80 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _load() -> str:
+    return ", ".join(f"{x:.1f}" for x in os.getloadavg())
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=12)
-    parser.add_argument("--param", default="v_tcp")
-    parser.add_argument("--modules", default=str(ROOT / "assets" / "stations" / "station_a"))
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--station", default=str(ROOT / "assets" / "stations" / "station_a"))
+    parser.add_argument("--fitted-only", action="store_true", help="skip the three-set run")
     args = parser.parse_args()
 
-    from robots.rapid import parse_file
+    from robots.energy.record import DATASETS
     from sigfit import operations
     from sigfit.batch import run_batch
     from sigfit.pipeline import PipelineEvaluator
+    from stations.apps.demo import DemoSettings
+    from stations.rapid_io.build import parse_robot_programs
+    from stations.rapid_io.description import load_station_description
 
-    paths = sorted(Path(args.modules).glob("*.mod"))
-    programs = [parse_file(p) for p in paths]
-    n_moves = sum(len(p.moves) for p in programs)
-    n_ops = sum(len(operations(p)) for p in programs)
-    ev = PipelineEvaluator("irb6640")  # simulated, torque_based, measured
+    demo = DemoSettings()
+    description = load_station_description(args.station)
+    robots_ops = parse_robot_programs(description)
+    placements = {p.name: p for p in description.robots}
+    by_model: dict[tuple[str, str | None], list] = {}
+    for r in robots_ops:
+        p = placements[r.robot]
+        by_model.setdefault((p.model, p.tool), []).append(r.program)
+    n_moves = sum(len(p.moves) for progs in by_model.values() for p in progs)
+    n_ops = sum(len(operations(p)) for progs in by_model.values() for p in progs)
     print(
-        f"station: {len(paths)} modules in {args.modules}, {n_moves} moves, {n_ops} move "
-        f"operations; {args.points} points, parameter {args.param}, data sets "
-        f"{', '.join(ev.datasets)}; {os.cpu_count()} CPUs, load average "
-        f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}"
+        f"station {description.name}: {len(robots_ops)} robots, {n_moves} moves, {n_ops} move "
+        f"operations; parameters {', '.join(demo.parameters)}, {args.points} points (the demo's "
+        f"default: {demo.n_points}), span {demo.span}; {args.workers} workers, "
+        f"{os.cpu_count()} CPUs; load average {_load()}"
     )
-    t0 = time.perf_counter()
-    _ = ev.robot  # load the model once in this process (workers load their own)
-    print(f"robot model load: {time.perf_counter() - t0:.2f} s")
 
-    times, cpu = {}, {}
-    with tempfile.TemporaryDirectory() as tmp:
-        for workers in (1, 2):
-            t0, c0 = time.perf_counter(), time.process_time()
-            result = run_batch(
+    def build(datasets: tuple[str, ...], folder: Path) -> tuple[float, float, int, int]:
+        t0, c0 = time.perf_counter(), time.process_time()
+        n_sigs = n_poor = 0
+        for (model, tool), programs in by_model.items():
+            res = run_batch(
                 programs,
-                ev,
-                Path(tmp) / f"lib{workers}.h5",
-                parameters=(args.param,),
+                PipelineEvaluator(model, tool, datasets=datasets),
+                folder / f"library_{len(datasets)}.h5",
+                parameters=demo.parameters,
                 n_points=args.points,
-                workers=workers,
-                progress=sys.stderr,
+                span=demo.span,
+                seed=demo.seed,
+                dataset="simulated",
+                workers=args.workers,
+                progress=None,
             )
-            times[workers] = time.perf_counter() - t0
-            cpu[workers] = time.process_time() - c0  # this process only: all work for 1 worker
-            poor = sum(s.quality == "poor" for s in result.library)
+            n_sigs += len(res.library)
+            n_poor += sum(s.quality == "poor" for s in res.library)
+        return time.perf_counter() - t0, time.process_time() - c0, n_sigs, n_poor
+
+    runs = [("fitted data set (simulated), as the demo", ("simulated",))]
+    if not args.fitted_only:
+        runs.append(("all three data sets", tuple(DATASETS)))
+    wall = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, datasets in runs:
+            w, cpu, n_sigs, n_poor = build(datasets, Path(tmp))
+            wall[name] = w
             print(
-                f"workers={workers}: {times[workers]:.1f} s for {result.n_units} sweeps "
-                f"({len(result.library)} signatures, {poor} below their bar, "
-                f"{len(result.library.notes)} without), load average now "
-                f"{os.getloadavg()[0]:.1f}"
+                f"{name}: {w:.1f} s wall ({n_sigs} signatures, {n_poor} below their bar; "
+                f"this process {cpu:.1f} s CPU), load average now {_load()}"
             )
-    print(
-        f"seconds per operation signature (1 worker): {times[1] / n_ops:.2f} s wall, "
-        f"{cpu[1] / n_ops:.2f} s CPU"
-    )
-    print(
-        f"CPU time of the whole station in one process: {cpu[1]:.1f} s -> on 2 idle cores "
-        f"at best {cpu[1] / 2:.1f} s"
-    )
-    print(f"speed-up of 2 workers over 1: {times[1] / times[2]:.2f}x")
-    print(
-        f"station library ({n_moves} moves, {args.points} points, 3 data sets, 2 workers): "
-        f"{times[2]:.1f} s (goal <= 30 s)"
-    )
+    first = runs[0][0]
+    line = f"library as the demo builds it: {wall[first]:.1f} s (goal <= 20 s on 2 cores)"
+    if len(runs) > 1:
+        line += f"; with all three data sets: {wall[runs[1][0]]:.1f} s"
+    print(line)
     return 0
 
 
