@@ -97,15 +97,26 @@ class PipelineEvaluator:
 
     def prepare(self, program: Program, operations: tuple[Operation, ...]) -> tuple[object, ...]:
         """Plan the whole program once; an operation starts from the joint configuration the
-        robot stands in when the operation's first instruction begins (the previous stop)."""
-        from robots.motion import plan_program
+        robot stands in when the operation's first instruction begins (the previous stop):
+        the cycle's sample at ``sample_rate_hz`` nearest that instant, as ``plan_program``
+        samples it (only those samples are evaluated: the same doubles, without sampling a
+        minute of motion)."""
+        from robots.model.kinematics import build_kinematics
+        from robots.motion import MotionSettings, start_of_cycle
+        from robots.motion.load import loaded_robot
+        from robots.motion.planner import plan_timeline
+        from robots.motion.sampling import joint_states_at, n_samples
 
-        try:
-            traj = plan_program(program, self.robot, sample_rate_hz=self.sample_rate_hz)
+        try:  # plan_program(program, robot), without the sampling
+            q0 = start_of_cycle(program, self.robot)
+            robot = loaded_robot(self.robot, program.instructions)
+            kin = build_kinematics(robot)
+            tl, state = plan_timeline(kin, robot, program.instructions, q0, MotionSettings(), 1.4)
         except RobotsError as e:
             raise SweepError(f"{program.path}: cannot plan the program: {e}") from e
-        starts = {p.index: p.start_s for p in traj.instructions}
-        contexts = []
+        starts = {e.index: float(t) for e, t in zip(tl.entries, tl.entry_starts, strict=True)}
+        t = np.arange(n_samples(tl.t, self.sample_rate_hz)) * (1.0 / self.sample_rate_hz)
+        ks = []
         for op in operations:
             t_start = starts.get(op.instruction_indices[0])
             if t_start is None:
@@ -113,9 +124,9 @@ class PipelineEvaluator:
                     f"{op.describe()}: instruction {op.instruction_indices[0]} is "
                     "not in the planned trajectory"
                 )
-            k = int(np.argmin(np.abs(traj.t - t_start)))
-            contexts.append(np.array(traj.q[k], dtype=float))
-        return tuple(contexts)
+            ks.append(int(np.argmin(np.abs(t - t_start))))
+        q = joint_states_at(tl, t[np.array(ks, dtype=int)], state)[0]
+        return tuple(np.array(row, dtype=float) for row in q)
 
     @property
     def scan_resolution_s(self) -> float:

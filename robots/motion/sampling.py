@@ -26,14 +26,18 @@ def sampled_duration_s(total_s: float, rate_hz: float) -> float:
     return float((n_samples(total_s, rate_hz) - 1) * (1.0 / rate_hz))
 
 
-def sample_timeline(
-    kin: ArmKinematics, robot, tl: Timeline, rate_hz: float, end_state
-) -> Trajectory:
-    dt = 1.0 / rate_hz
-    total = tl.t
-    n = n_samples(total, rate_hz)
-    t = np.arange(n) * dt
-    dof = kin.dof
+def joint_states_at(tl: Timeline, t: np.ndarray, end_state) -> tuple[np.ndarray, ...]:
+    """Joint positions [rad], velocities, accelerations and jerks at the times ``t`` [s] of
+    the timeline, and the timeline entry each time belongs to (after the last piece: at rest
+    at ``end_state``).
+
+    Each time is evaluated on its own, so the states at a few of :func:`sample_timeline`'s
+    sample times are the doubles it gives there.
+
+    Returns:
+        (q, qd, qdd, qddd), each shape (len(t), n_joints), and the owners, shape (len(t),).
+    """
+    n, dof = len(t), len(end_state.position_rad)
     q = np.empty((n, dof))
     qd = np.zeros((n, dof))
     qdd = np.zeros((n, dof))
@@ -59,6 +63,17 @@ def sample_timeline(
         filled |= m
     if not np.all(filled):
         q[~filled] = end_state.position_rad
+    return q, qd, qdd, qddd, owner
+
+
+def sample_timeline(
+    kin: ArmKinematics, robot, tl: Timeline, rate_hz: float, end_state
+) -> Trajectory:
+    dt = 1.0 / rate_hz
+    total = tl.t
+    n = n_samples(total, rate_hz)
+    t = np.arange(n) * dt
+    q, qd, qdd, qddd, owner = joint_states_at(tl, t, end_state)
     tools = [e.tool if e.tool is not None else kin.transform_flange_to_tcp for e in tl.entries]
     if not tools:
         tools = [kin.transform_flange_to_tcp]
