@@ -7,9 +7,9 @@ Prints, in one run:
   (2). Goal (issue 12): <= 20 s on 2 cores;
 - beside it, the same library with all three data sets (simulated, torque_based, measured),
   what ``esig signatures`` builds by default;
-- the CPU time of this process and the load average before and after each run (other work
-  on the cores slows every number; a load above the core count means the figures are upper
-  bounds).
+- the CPU time of this process and its workers, and the load average before and after each
+  run (other work on the cores slows every wall time; a load above the core count means the
+  wall times are upper bounds, and CPU / 2 is what 2 idle cores would need at least).
 
 Usage: python scripts/bench_signatures.py [--points 12] [--workers 2] [--station DIR]
        [--fitted-only]
@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import sys
 import tempfile
 import time
@@ -64,8 +65,12 @@ def main() -> int:
         f"{os.cpu_count()} CPUs; load average {_load()}"
     )
 
+    def children_cpu() -> float:
+        r = resource.getrusage(resource.RUSAGE_CHILDREN)  # workers, once they are reaped
+        return r.ru_utime + r.ru_stime
+
     def build(datasets: tuple[str, ...], folder: Path) -> tuple[float, float, int, int]:
-        t0, c0 = time.perf_counter(), time.process_time()
+        t0, c0 = time.perf_counter(), time.process_time() + children_cpu()
         n_sigs = n_poor = 0
         for (model, tool), programs in by_model.items():
             res = run_batch(
@@ -82,7 +87,8 @@ def main() -> int:
             )
             n_sigs += len(res.library)
             n_poor += sum(s.quality == "poor" for s in res.library)
-        return time.perf_counter() - t0, time.process_time() - c0, n_sigs, n_poor
+        cpu = time.process_time() + children_cpu() - c0
+        return time.perf_counter() - t0, cpu, n_sigs, n_poor
 
     runs = [("fitted data set (simulated), as the demo", ("simulated",))]
     if not args.fitted_only:
@@ -94,7 +100,8 @@ def main() -> int:
             wall[name] = w
             print(
                 f"{name}: {w:.1f} s wall ({n_sigs} signatures, {n_poor} below their bar; "
-                f"this process {cpu:.1f} s CPU), load average now {_load()}"
+                f"{cpu:.1f} s CPU in this process and its workers, i.e. >= {cpu / 2:.1f} s "
+                f"on 2 idle cores), load average now {_load()}"
             )
     first = runs[0][0]
     line = f"library as the demo builds it: {wall[first]:.1f} s (goal <= 20 s on 2 cores)"
