@@ -87,6 +87,20 @@ def deadline_probability(
     return prob
 
 
+def log_meet_probability(mean_s: Any, var_s2: Any, deadline_s: Any) -> Any:
+    """log Φ((t_d − μ_ℓ)/σ_ℓ): one last operation's term of the product form of (3.5) in logs.
+
+    σ_ℓ is floored at THETA_FLOOR_S as in :func:`deadline_probability`. The log keeps a slope
+    where Φ ≈ 0; with Π Φ ≥ γ, IPOPT wandered there and reported local infeasibility (station
+    B2 at t_d,0 + 2 s). Floats and CasADi expressions alike.
+    """
+    symbolic = type(mean_s).__module__.startswith("casadi") or type(var_s2).__module__.startswith(
+        "casadi"
+    )
+    sqrt = casadi.sqrt if symbolic else np.sqrt
+    return log_normal_cdf((deadline_s - mean_s) / sqrt(var_s2 + THETA_FLOOR_S**2))
+
+
 def quantile_factor(gamma: float) -> float:
     """z_γ = Φ⁻¹(γ): P(T ≤ t_d) ≥ γ ⇔ μ_T + z_γ σ_T ≤ t_d for a normal T."""
     if not 0.0 < gamma < 1.0:
@@ -246,12 +260,11 @@ def build_normal_timing(
         opti.subject_to(mom.makespan_mean_s + z * sd_t <= t_d)
     else:
         # (3.5) with independent normal last completions: Σ log Φ((t_d − μ_ℓ)/σ_ℓ) ≥ log γ.
-        # The log form keeps a slope where Φ ≈ 0; with Π Φ ≥ γ, IPOPT wandered there and
-        # reported local infeasibility (station B2 at t_d,0 + 2 s).
         log_p = 0
         for k in graph.sinks:
-            sd_k = casadi.sqrt(mom.completion_var_s2[k] + THETA_FLOOR_S**2)
-            log_p = log_p + log_normal_cdf((t_d - mom.completion_mean_s[k]) / sd_k)
+            log_p = log_p + log_meet_probability(
+                mom.completion_mean_s[k], mom.completion_var_s2[k], t_d
+            )
         opti.subject_to(log_p >= math.log(gamma))
     sd_t = casadi.sqrt(mom.makespan_var_s2 + THETA_FLOOR_S**2)
     for j, k in enumerate(timed):
