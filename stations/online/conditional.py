@@ -94,7 +94,9 @@ def remaining_moments_array(
     """:func:`remaining_moments` element by element. Shapes (k,) in, ((k,), (k,)) out."""
     pairs = [
         remaining_moments(float(m), float(v), float(t))
-        for m, v, t in zip(np.ravel(mean_s), np.ravel(variance_s2), np.ravel(elapsed_s), strict=True)
+        for m, v, t in zip(
+            np.ravel(mean_s), np.ravel(variance_s2), np.ravel(elapsed_s), strict=True
+        )
     ]
     return (
         np.array([p.mean_s for p in pairs], dtype=float),

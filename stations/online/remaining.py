@@ -115,8 +115,8 @@ class RemainingProblem:
         timed: indices of the operations with a signature (the variables d, in this order).
         energy_scale_j: E0 = Σ g_i(d̲_i) [J].
         solver: the CasADi nlpsol (x = [d_timed, w], p = [t_k, mean(n), var(n), pending(n),
-            sink weights]).
-        warm_solver: the same problem with IPOPT's warm-start options.
+            sink weights]), cold start, no time limit.
+        warm_solver: the same problem with IPOPT's warm-start options and the time budget.
         lower_s, upper_s: duration bounds of the timed operations [s].
     """
 
@@ -156,7 +156,7 @@ def build_remaining_problem(
         zone_orders: the fixed order of every zone's blocks.
         gamma: γ (default ``station.gamma``), in (0, 1).
         deadline_s: t_d [s] (default ``station.deadline_s``).
-        solve_budget_s: IPOPT's wall-time limit per re-solve [s] (None: no limit).
+        solve_budget_s: IPOPT's wall-time limit per warm re-solve [s] (None: no limit).
     """
     gamma = station.gamma if gamma is None else float(gamma)
     quantile_factor(gamma)  # validates 0 < γ < 1
@@ -214,16 +214,15 @@ def build_remaining_problem(
         "f": objective,
         "g": log_p - math.log(gamma),
     }
-    ipopt = dict(IPOPT_OPTIONS)
-    if solve_budget_s is not None:
-        ipopt["max_wall_time"] = float(solve_budget_s)
-    solver = casadi.nlpsol("remaining", "ipopt", nlp, {"print_time": False, "ipopt": ipopt})
-    warm = casadi.nlpsol(
-        "remaining_warm",
-        "ipopt",
-        nlp,
-        {"print_time": False, "ipopt": {**ipopt, **WARM_START_OPTIONS}},
+    # The cold solver (the plan at t = 0, before the cycle runs) has no time limit; the warm
+    # re-solves during the cycle have the budget.
+    solver = casadi.nlpsol(
+        "remaining", "ipopt", nlp, {"print_time": False, "ipopt": dict(IPOPT_OPTIONS)}
     )
+    warm_ipopt = {**IPOPT_OPTIONS, **WARM_START_OPTIONS}
+    if solve_budget_s is not None:
+        warm_ipopt["max_wall_time"] = float(solve_budget_s)
+    warm = casadi.nlpsol("remaining_warm", "ipopt", nlp, {"print_time": False, "ipopt": warm_ipopt})
     return RemainingProblem(
         station=station,
         zone_orders={z: tuple(v) for z, v in zone_orders.items()},
@@ -313,8 +312,14 @@ def solve_remaining(
             lbx[j] = ubx[j] = planned[k]
     if not free:
         return RemainingSolution(
-            "nothing_to_time", True, planned.copy(), 0.0, station_energy(problem, planned), 0.0,
-            0, False,
+            "nothing_to_time",
+            True,
+            planned.copy(),
+            0.0,
+            station_energy(problem, planned),
+            0.0,
+            0,
+            False,
         )
     x0 = np.append(np.clip(planned[list(problem.timed)], lbx[:-1], ubx[:-1]), 0.0)
     args: dict[str, Any] = {"p": state_parameters(problem, state), "lbg": 0.0, "ubg": math.inf}
@@ -332,8 +337,14 @@ def solve_remaining(
     iterations = int(stats.get("iter_count", 0))
     if status not in ACCEPTED_STATUSES:
         return RemainingSolution(
-            status, False, planned.copy(), 0.0, station_energy(problem, planned), elapsed,
-            iterations, warm,
+            status,
+            False,
+            planned.copy(),
+            0.0,
+            station_energy(problem, planned),
+            elapsed,
+            iterations,
+            warm,
         )
     x = np.asarray(out["x"], dtype=float).ravel()
     durations = planned.copy()
