@@ -29,7 +29,6 @@ from robots.assets import ASSETS_DIR
 from stations.apps.paper_b import initial_deadline_s
 from stations.errors import StationsError
 from stations.formats.station_file import load_station
-from stations.model.montecarlo import wilson_interval
 from stations.model.stochastic import NormalDuration, UniformDuration
 from stations.online.controller import default_zone_orders
 from stations.online.simulator import TimerSettings, draw_deviations_s, run_cycles
@@ -109,27 +108,10 @@ def run_setting(
 ) -> dict[str, Any]:
     """One row of the report: simulate the cycles and summarise them."""
     batch = run_cycles(station, settings, deviations, workers)
-    met = int((batch.makespan_s <= settings.deadline_s).sum())
-    lo, hi = wilson_interval(met, batch.n_cycles, CONFIDENCE)
-    energy = float(batch.energy_j.mean())
     return {
         "n_opt": None if settings.trigger == "completion" else settings.n_opt,
         "gamma": settings.gamma,
-        "relative_energy": energy / unoptimised_energy_j,
-        "energy_j": energy,
-        "p_meet": met / batch.n_cycles,
-        "p_meet_lower": lo,
-        "p_meet_upper": hi,
-        "makespan_mean_s": float(batch.makespan_s.mean()),
-        "makespan_variance_s2": float(batch.makespan_s.var(ddof=1)),
-        "cycles": batch.n_cycles,
-        "resolves_per_cycle": float(batch.resolves.mean()),
-        "failed_resolves": int(batch.failed_resolves.sum()),
-        "mean_solve_time_s": None
-        if math.isnan(batch.mean_solve_time_s)
-        else batch.mean_solve_time_s,
-        "max_solve_time_s": batch.max_solve_time_s,
-        "wall_time_s": batch.wall_time_s,
+        **batch.summary(settings.deadline_s, unoptimised_energy_j, CONFIDENCE),
     }
 
 
@@ -245,3 +227,30 @@ def check_shape(report: dict[str, Any], gamma: float) -> Shape:
         all(b >= a - 1e-4 for a, b in zip(g[:-1], g[1:], strict=True)),
         all(b <= a * 1.05 for a, b in zip(v[:-1], v[1:], strict=True)),
     )
+
+
+def format_report(report: dict[str, Any]) -> str:
+    """The report as a text table: one line per run, then the variance scan and the shape."""
+    lines = [
+        f"{report['station']}: t_d = {report['deadline_s']:.3f} s (t_d,0 + {DEADLINE_OFFSET_S} s), "
+        f"energy at d_min {report['unoptimised_energy_j'] / 1e3:.1f} kJ",
+        f"{'gamma':>6} {'trigger':>17} {'E/E(d_min)':>10} {'P_meet':>7} {'Wilson 95%':>17} "
+        f"{'Var T [s2]':>10} {'solves':>6} {'ms/solve':>8} {'kept':>5} {'cycles':>6}",
+    ]
+    for r in report["runs"]:
+        ms = "—" if r["mean_solve_time_s"] is None else f"{1e3 * r['mean_solve_time_s']:.1f}"
+        lines.append(
+            f"{r['gamma']:6.3f} {label(r['n_opt']):>17} {r['relative_energy']:10.4f} "
+            f"{r['p_meet']:7.4f} [{r['p_meet_lower']:.4f}, {r['p_meet_upper']:.4f}] "
+            f"{r['makespan_variance_s2']:10.4f} {r['resolves_per_cycle']:6.1f} {ms:>8} "
+            f"{r['failed_resolves']:5d} {r['cycles']:6d}"
+        )
+    lines.append(
+        f"online gain (n_opt = {report['scan_n_opt']} vs 1, gamma = {report['scan_gamma']}) "
+        "against the scale on Var[E_i]:"
+    )
+    for s in report["variance_scan"]:
+        lines.append(f"  x{s['variance_scale']:<5g} {100 * s['online_gain']:6.2f} %")
+    if "shape" in report:
+        lines.append("shape: " + ", ".join(f"{k} {v}" for k, v in report["shape"].items()))
+    return "\n".join(lines)

@@ -1,8 +1,12 @@
-"""``esig experiment paper-b``: the stochastic-station experiment of thesis §4.2 (Paper B).
+"""``esig experiment paper-b|paper-d``: the experiments of thesis §4.2 (Paper B) and §5.3 (Paper D).
 
-Runs :func:`stations.apps.paper_b.run_paper_b` on assets/stations/b1.json … b3.json and writes
-to DIR: ``paper_b.json`` (table, settings, provenance), ``paper_b.txt`` (the printed table)
-and ``<station>_experiment.png`` (Fig. 4.6 a/b) per station. Progress goes to stderr.
+paper-b runs :func:`stations.apps.paper_b.run_paper_b` on assets/stations/b1.json … b3.json and
+writes to DIR: ``paper_b.json`` (table, settings, provenance), ``paper_b.txt`` (the printed
+table) and ``<station>_experiment.png`` (Fig. 4.6 a/b) per station.
+
+paper-d runs :func:`stations.apps.paper_d.run_paper_d` and writes ``report.json`` (runs,
+variance scan, settings, provenance), ``paper_d.txt`` and three plots (Fig. 5.2, online gain
+against variance, makespan variance against n_opt). Progress goes to stderr.
 """
 
 from __future__ import annotations
@@ -17,19 +21,35 @@ from robots.provenance import atomic_output, provenance
 from stations.errors import CommandLineError
 
 NAME = "experiment"
-HELP = "Reproduce an experiment of the thesis: paper-b (§4.2, stochastic stations B1-B3)."
+HELP = (
+    "Reproduce an experiment of the thesis: paper-b (§4.2, stochastic stations B1-B3), "
+    "paper-d (§5.3, online re-optimisation)."
+)
 
-EXPERIMENTS = ("paper-b",)
+EXPERIMENTS = ("paper-b", "paper-d")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("name", choices=EXPERIMENTS, help="paper-b: thesis §4.2 / Fig. 4.6")
+    parser.add_argument(
+        "name",
+        choices=EXPERIMENTS,
+        help="paper-b: thesis §4.2 / Fig. 4.6; paper-d: §5.3 / Fig. 5.2",
+    )
     parser.add_argument(
         "-o",
         "--out",
-        default="paper_b_out",
         metavar="DIR",
-        help="output folder (created; default paper_b_out)",
+        help="output folder (created; default paper_b_out or paper_d_out)",
+    )
+    parser.add_argument(
+        "--cycles",
+        type=int,
+        default=200,
+        metavar="K",
+        help="paper-d: simulated cycles per setting (default 200)",
+    )
+    parser.add_argument(
+        "--workers", type=int, default=2, help="paper-d: processes for the cycles (default 2)"
     )
     parser.add_argument(
         "--mc",
@@ -62,6 +82,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.name == "paper-d":
+        return run_paper_d_command(args)
     from stations.apps.paper_b import (
         DEFAULT_DEADLINE_OFFSETS_S,
         DEFAULT_METHODS,
@@ -79,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
         raise CommandLineError(f"--offsets: {bad[0]} s (need finite offsets >= 0)")
     paths = [Path(p) for p in args.stations] if args.stations else paper_b_station_paths()
     stations = [load_station(p) for p in paths]
-    out = Path(args.out)
+    out = Path(args.out or "paper_b_out")
     out.mkdir(parents=True, exist_ok=True)
     table = run_paper_b(
         stations,
@@ -118,4 +140,51 @@ def run(args: argparse.Namespace) -> int:
         png = plot_experiment(table, s.station, out / f"{s.station.lower()}_experiment.png")
         print(f"plot: {png}", file=sys.stderr)
     print(f"table: {out / 'paper_b.json'}", file=sys.stderr)
+    return 0
+
+
+def run_paper_d_command(args: argparse.Namespace) -> int:
+    """``esig experiment paper-d``: §5.3 / Fig. 5.2 on the Paper-D station."""
+    if args.cycles < 2:
+        raise CommandLineError(f"--cycles: {args.cycles} (need >= 2 for a variance)")
+    if args.workers < 1:
+        raise CommandLineError(f"--workers: {args.workers} (need >= 1)")
+    unused = [f"--{k}" for k in ("offsets", "methods", "stations") if getattr(args, k)]
+    if unused:
+        raise CommandLineError(f"{unused[0]}: only for paper-b")
+    from stations.apps.paper_d import check_shape, format_report, run_paper_d
+
+    out = Path(args.out or "paper_d_out")
+    out.mkdir(parents=True, exist_ok=True)
+    report = run_paper_d(
+        cycles=args.cycles,
+        seed=args.seed,
+        workers=args.workers,
+        progress=lambda msg: print(msg, file=sys.stderr, flush=True),
+    )
+    shape = check_shape(report, report["scan_gamma"])
+    report["shape"] = shape.__dict__
+    text = format_report(report)
+    print(text)
+    record = {
+        **report,
+        "provenance": provenance(seed=args.seed, command="esig experiment paper-d"),
+    }
+    with atomic_output(out / "report.json") as tmp:
+        tmp.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    with atomic_output(out / "paper_d.txt") as tmp:
+        tmp.write_text(text + "\n", encoding="utf-8")
+    from stations.plots.online import (  # matplotlib only here
+        plot_energy_probability,
+        plot_makespan_variance,
+        plot_variance_gain,
+    )
+
+    for png in (
+        plot_energy_probability(report, out / "energy_probability.png"),
+        plot_variance_gain(report, out / "gain_variance.png"),
+        plot_makespan_variance(report, out / "makespan_variance.png"),
+    ):
+        print(f"plot: {png}", file=sys.stderr)
+    print(f"report: {out / 'report.json'}", file=sys.stderr)
     return 0

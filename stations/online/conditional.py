@@ -19,7 +19,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
 from scipy import special
 
 from stations.errors import StationsError
@@ -86,19 +85,3 @@ def remaining_moments(mean_s: float, variance_s2: float, elapsed_s: float) -> Re
         var_factor = 1.0 + alpha * lam - lam * lam
     # var_factor is in (0, 1) mathematically; max() only removes rounding at its ends
     return RemainingMoments(sigma * excess, variance_s2 * min(max(var_factor, 0.0), 1.0))
-
-
-def remaining_moments_array(
-    mean_s: np.ndarray, variance_s2: np.ndarray, elapsed_s: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`remaining_moments` element by element. Shapes (k,) in, ((k,), (k,)) out."""
-    pairs = [
-        remaining_moments(float(m), float(v), float(t))
-        for m, v, t in zip(
-            np.ravel(mean_s), np.ravel(variance_s2), np.ravel(elapsed_s), strict=True
-        )
-    ]
-    return (
-        np.array([p.mean_s for p in pairs], dtype=float),
-        np.array([p.variance_s2 for p in pairs], dtype=float),
-    )

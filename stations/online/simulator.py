@@ -19,13 +19,13 @@ import math
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from stations.errors import StationsError
 from stations.model.graph import PrecedenceGraph, graph_of
-from stations.model.montecarlo import draw_makespans_s
+from stations.model.montecarlo import draw_makespans_s, wilson_interval
 from stations.online.controller import OnlineTimer
 
 if TYPE_CHECKING:
@@ -208,6 +208,45 @@ class CycleBatch:
     @property
     def n_cycles(self) -> int:
         return int(self.makespan_s.size)
+
+    def summary(
+        self, deadline_s: float, fastest_energy_j: float, confidence: float = 0.95
+    ) -> dict[str, Any]:
+        """Energy, makespan distribution and deadline misses, as ``esig online --json`` prints.
+
+        Args:
+            deadline_s: t_d [s].
+            fastest_energy_j: Σ g_i(d̲_i) [J], the reference of ``relative_energy``.
+            confidence: level of the Wilson interval of P(T ≤ t_d).
+        """
+        met = int(np.count_nonzero(self.makespan_s <= deadline_s))
+        lo, hi = wilson_interval(met, self.n_cycles, confidence)
+        energy = float(self.energy_j.mean())
+        q = np.quantile(self.makespan_s, [0.5, 0.95, 0.99])
+        return {
+            "cycles": self.n_cycles,
+            "energy_j": energy,
+            "relative_energy": energy / fastest_energy_j,
+            "initial_plan_energy_j": self.initial_energy_j,
+            "p_meet": met / self.n_cycles,
+            "p_meet_lower": lo,
+            "p_meet_upper": hi,
+            "confidence": confidence,
+            "deadline_misses": self.n_cycles - met,
+            "makespan_mean_s": float(self.makespan_s.mean()),
+            "makespan_variance_s2": float(self.makespan_s.var(ddof=1))
+            if self.n_cycles > 1
+            else 0.0,
+            "makespan_quantiles_s": {"0.5": q[0], "0.95": q[1], "0.99": q[2]},
+            "makespan_max_s": float(self.makespan_s.max()),
+            "resolves_per_cycle": float(self.resolves.mean()),
+            "failed_resolves": int(self.failed_resolves.sum()),
+            "mean_solve_time_s": None
+            if math.isnan(self.mean_solve_time_s)
+            else self.mean_solve_time_s,
+            "max_solve_time_s": self.max_solve_time_s,
+            "wall_time_s": self.wall_time_s,
+        }
 
 
 def _run_chunk(args: tuple) -> tuple:
