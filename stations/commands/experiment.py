@@ -52,6 +52,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--workers", type=int, default=2, help="paper-d: processes for the cycles (default 2)"
     )
     parser.add_argument(
+        "--n-opt",
+        nargs="+",
+        metavar="N",
+        help="paper-d: re-solves per cycle, integers >= 1 or 'completion' "
+        "(default 1 2 4 8 16 completion)",
+    )
+    parser.add_argument(
+        "--gammas", type=float, nargs="+", metavar="G", help="paper-d: gamma values (0.95 0.99)"
+    )
+    parser.add_argument(
+        "--variance-scales",
+        type=float,
+        nargs="+",
+        metavar="X",
+        help="paper-d: scales on Var[E_i] of the gain scan (0.25 0.5 1 2 4)",
+    )
+    parser.add_argument(
         "--mc",
         type=int,
         default=100_000,
@@ -149,19 +166,43 @@ def run_paper_d_command(args: argparse.Namespace) -> int:
         raise CommandLineError(f"--cycles: {args.cycles} (need >= 2 for a variance)")
     if args.workers < 1:
         raise CommandLineError(f"--workers: {args.workers} (need >= 1)")
-    unused = [f"--{k}" for k in ("offsets", "methods", "stations") if getattr(args, k)]
+    unused = [f"--{k}" for k in ("offsets", "methods") if getattr(args, k)]
     if unused:
         raise CommandLineError(f"{unused[0]}: only for paper-b")
-    from stations.apps.paper_d import check_shape, format_report, run_paper_d
+    from stations.apps.paper_d import (
+        DEFAULT_GAMMAS,
+        DEFAULT_N_OPT,
+        DEFAULT_VARIANCE_SCALES,
+        check_shape,
+        format_report,
+        run_paper_d,
+    )
+    from stations.formats.station_file import load_station
 
+    n_opts = DEFAULT_N_OPT if args.n_opt is None else [_n_opt(v) for v in args.n_opt]
+    gammas = DEFAULT_GAMMAS if args.gammas is None else args.gammas
+    bad = [g for g in gammas if not 0.0 < g < 1.0]
+    if bad:
+        raise CommandLineError(f"--gammas: {bad[0]} (need 0 < gamma < 1)")
+    scales = DEFAULT_VARIANCE_SCALES if args.variance_scales is None else args.variance_scales
+    bad = [x for x in scales if not (math.isfinite(x) and x >= 0)]
+    if bad:
+        raise CommandLineError(f"--variance-scales: {bad[0]} (need finite values >= 0)")
+    if args.stations and len(args.stations) != 1:
+        raise CommandLineError(f"--stations: {len(args.stations)} files (paper-d takes one)")
+    station = load_station(Path(args.stations[0])) if args.stations else None
     out = Path(args.out or "paper_d_out")
-    out.mkdir(parents=True, exist_ok=True)
     report = run_paper_d(
         cycles=args.cycles,
+        n_opts=n_opts,
+        gammas=gammas,
+        variance_scales=scales,
         seed=args.seed,
         workers=args.workers,
+        station=station,
         progress=lambda msg: print(msg, file=sys.stderr, flush=True),
     )
+    out.mkdir(parents=True, exist_ok=True)
     shape = check_shape(report, report["scan_gamma"])
     report["shape"] = shape.__dict__
     text = format_report(report)
@@ -188,3 +229,15 @@ def run_paper_d_command(args: argparse.Namespace) -> int:
         print(f"plot: {png}", file=sys.stderr)
     print(f"report: {out / 'report.json'}", file=sys.stderr)
     return 0
+
+
+def _n_opt(value: str) -> int | None:
+    if value == "completion":
+        return None
+    try:
+        n = int(value)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise CommandLineError(f"--n-opt: {value!r} (need an integer >= 1 or 'completion')")
+    return n
