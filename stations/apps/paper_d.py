@@ -56,15 +56,19 @@ CONFIDENCE = 0.95
 def paper_d_station(variance_scale: float = 1.0) -> Station:
     """B1 with stochastic moves, every Var[E_i] times ``variance_scale`` (means kept)."""
     base = load_station(ASSETS_DIR / "stations" / "b1.json")
+    station = dataclasses.replace(with_stochastic_moves(base), name="B1-D")
+    return scale_variances(station, variance_scale)
+
+
+def with_stochastic_moves(station: Station) -> Station:
+    """A copy whose deterministic moves get E_i ~ N(0, (MOVE_STD_FRACTION·d̲_i)²)."""
     ops = [
         dataclasses.replace(op, stochastic=NormalDuration(0.0, MOVE_STD_FRACTION * op.d_min_s))
         if op.kind == "move" and op.stochastic is None
         else op
-        for op in base.operations
+        for op in station.operations
     ]
-    return scale_variances(
-        dataclasses.replace(base, name="B1-D", operations=tuple(ops)), variance_scale
-    )
+    return dataclasses.replace(station, operations=tuple(ops))
 
 
 def scale_variances(station: Station, scale: float) -> Station:
