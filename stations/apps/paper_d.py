@@ -126,7 +126,7 @@ def run_paper_d(
     variance_scales: Sequence[float] = DEFAULT_VARIANCE_SCALES,
     seed: int = 0,
     workers: int = 2,
-    solve_budget_s: float | None = 0.05,
+    solve_budget_s: float | None = None,
     station: Station | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
@@ -140,7 +140,8 @@ def run_paper_d(
             n_opt = SCAN_N_OPT against n_opt = 1).
         seed: seed of t_d,0 (``seed``) and of the cycles (``seed + 1``).
         workers: processes for the controlled cycles.
-        solve_budget_s: IPOPT's wall-time limit per re-solve [s].
+        solve_budget_s: IPOPT's wall-time limit per re-solve [s]; None (default): none, so
+            that the results do not depend on the machine's load (the seed fixes them).
         station: the station at variance scale 1 (default :func:`paper_d_station`); the scan
             scales it like :func:`paper_d_station` does.
     """

@@ -47,9 +47,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--budget",
         type=float,
-        default=0.05,
         metavar="S",
-        help="wall-time budget of one re-solve [s]; a slower solve keeps the plan (0.05)",
+        help="wall-time budget of one re-solve [s]; a slower solve keeps the plan (default: "
+        "none, so that the numbers depend on the seed only; 0.05 emulates the cell)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -65,7 +65,7 @@ def _check(args: argparse.Namespace) -> None:
         raise CommandLineError(f"--gamma: {args.gamma} (need 0 < gamma < 1)")
     if args.deadline is not None and not (math.isfinite(args.deadline) and args.deadline > 0):
         raise CommandLineError(f"--deadline: {args.deadline} s is not a positive number")
-    if not (math.isfinite(args.budget) and args.budget > 0):
+    if args.budget is not None and not (math.isfinite(args.budget) and args.budget > 0):
         raise CommandLineError(f"--budget: {args.budget} s is not a positive number")
 
 
