@@ -219,16 +219,25 @@ class Shape:
 
 
 def check_shape(report: dict[str, Any], gamma: float) -> Shape:
-    """Energy non-increasing in n_opt with diminishing steps, gain growing with variance,
-    makespan variance falling with n_opt (completion last) — at one γ."""
+    """The thesis's claims on the runs at one γ, in the order of ``report["runs"]``.
+
+    Energy non-increasing along the runs; diminishing steps between consecutive integer
+    n_opt (the doublings 1, 2, 4 …; "every completion" re-solves ~80 times per cycle and is
+    no next doubling); the gain growing with the variance scale; the makespan variance
+    falling along the runs. Monte Carlo noise: 1e-4 of E(d̲) on energies and gains (the
+    common random numbers make differences far more precise than the levels), 5 % on
+    variances (200 cycles: their sampling error is ~10 %, but common cycles correlate them).
+    """
     rows = [r for r in report["runs"] if r["gamma"] == gamma]
     e = [r["relative_energy"] for r in rows]
     v = [r["makespan_variance_s2"] for r in rows]
     steps = [a - b for a, b in zip(e[:-1], e[1:], strict=True)]
+    doubling = [r["relative_energy"] for r in rows if r["n_opt"] is not None]
+    d_steps = [a - b for a, b in zip(doubling[:-1], doubling[1:], strict=True)]
     g = [s["online_gain"] for s in report["variance_scan"]]
     return Shape(
         all(s >= -1e-4 for s in steps),
-        all(b <= a + 1e-4 for a, b in zip(steps[:-1], steps[1:], strict=True)),
+        all(b <= a + 1e-4 for a, b in zip(d_steps[:-1], d_steps[1:], strict=True)),
         all(b >= a - 1e-4 for a, b in zip(g[:-1], g[1:], strict=True)),
         all(b <= a * 1.05 for a, b in zip(v[:-1], v[1:], strict=True)),
     )
