@@ -1,8 +1,12 @@
-"""``esig experiment paper-b``: the stochastic-station experiment of thesis §4.2 (Paper B).
+"""``esig experiment paper-b|paper-d``: the experiments of thesis §4.2 (Paper B) and §5.3 (Paper D).
 
-Runs :func:`stations.apps.paper_b.run_paper_b` on assets/stations/b1.json … b3.json and writes
-to DIR: ``paper_b.json`` (table, settings, provenance), ``paper_b.txt`` (the printed table)
-and ``<station>_experiment.png`` (Fig. 4.6 a/b) per station. Progress goes to stderr.
+paper-b runs :func:`stations.apps.paper_b.run_paper_b` on assets/stations/b1.json … b3.json and
+writes to DIR: ``paper_b.json`` (table, settings, provenance), ``paper_b.txt`` (the printed
+table) and ``<station>_experiment.png`` (Fig. 4.6 a/b) per station.
+
+paper-d runs :func:`stations.apps.paper_d.run_paper_d` and writes ``report.json`` (runs,
+variance scan, settings, provenance), ``paper_d.txt`` and three plots (Fig. 5.2, online gain
+against variance, makespan variance against n_opt). Progress goes to stderr.
 """
 
 from __future__ import annotations
@@ -18,19 +22,52 @@ from stations.arguments import seed
 from stations.errors import CommandLineError
 
 NAME = "experiment"
-HELP = "Reproduce an experiment of the thesis: paper-b (§4.2, stochastic stations B1-B3)."
+HELP = (
+    "Reproduce an experiment of the thesis: paper-b (§4.2, stochastic stations B1-B3), "
+    "paper-d (§5.3, online re-optimisation)."
+)
 
-EXPERIMENTS = ("paper-b",)
+EXPERIMENTS = ("paper-b", "paper-d")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("name", choices=EXPERIMENTS, help="paper-b: thesis §4.2 / Fig. 4.6")
+    parser.add_argument(
+        "name",
+        choices=EXPERIMENTS,
+        help="paper-b: thesis §4.2 / Fig. 4.6; paper-d: §5.3 / Fig. 5.2",
+    )
     parser.add_argument(
         "-o",
         "--out",
-        default="paper_b_out",
         metavar="DIR",
-        help="output folder (created; default paper_b_out)",
+        help="output folder (created; default paper_b_out or paper_d_out)",
+    )
+    parser.add_argument(
+        "--cycles",
+        type=int,
+        default=200,
+        metavar="K",
+        help="paper-d: simulated cycles per setting (default 200)",
+    )
+    parser.add_argument(
+        "--workers", type=int, default=2, help="paper-d: processes for the cycles (default 2)"
+    )
+    parser.add_argument(
+        "--n-opt",
+        nargs="+",
+        metavar="N",
+        help="paper-d: re-solves per cycle, integers >= 1 or 'completion' "
+        "(default 1 2 4 8 16 completion)",
+    )
+    parser.add_argument(
+        "--gammas", type=float, nargs="+", metavar="G", help="paper-d: gamma values (0.95 0.99)"
+    )
+    parser.add_argument(
+        "--variance-scales",
+        type=float,
+        nargs="+",
+        metavar="X",
+        help="paper-d: scales on Var[E_i] of the gain scan (0.25 0.5 1 2 4)",
     )
     parser.add_argument(
         "--mc",
@@ -63,6 +100,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.name == "paper-d":
+        return run_paper_d_command(args)
     from stations.apps.paper_b import (
         DEFAULT_DEADLINE_OFFSETS_S,
         DEFAULT_METHODS,
@@ -81,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
     paths = [Path(p) for p in args.stations] if args.stations else paper_b_station_paths()
     check_outputs([], paths, folders=[("-o", args.out)])
     stations = [load_station(p) for p in paths]
-    out = Path(args.out)
+    out = Path(args.out or "paper_b_out")
     out.mkdir(parents=True, exist_ok=True)
     table = run_paper_b(
         stations,
@@ -121,3 +160,86 @@ def run(args: argparse.Namespace) -> int:
         print(f"plot: {png}", file=sys.stderr)
     print(f"table: {out / 'paper_b.json'}", file=sys.stderr)
     return 0
+
+
+def run_paper_d_command(args: argparse.Namespace) -> int:
+    """``esig experiment paper-d``: §5.3 / Fig. 5.2 on the Paper-D station."""
+    if args.cycles < 2:
+        raise CommandLineError(f"--cycles: {args.cycles} (need >= 2 for a variance)")
+    if args.workers < 1:
+        raise CommandLineError(f"--workers: {args.workers} (need >= 1)")
+    unused = [f"--{k}" for k in ("offsets", "methods") if getattr(args, k)]
+    if unused:
+        raise CommandLineError(f"{unused[0]}: only for paper-b")
+    from stations.apps.paper_d import (
+        DEFAULT_GAMMAS,
+        DEFAULT_N_OPT,
+        DEFAULT_VARIANCE_SCALES,
+        check_shape,
+        format_report,
+        run_paper_d,
+    )
+    from stations.formats.station_file import load_station
+
+    n_opts = DEFAULT_N_OPT if args.n_opt is None else [_n_opt(v) for v in args.n_opt]
+    gammas = DEFAULT_GAMMAS if args.gammas is None else args.gammas
+    bad = [g for g in gammas if not 0.0 < g < 1.0]
+    if bad:
+        raise CommandLineError(f"--gammas: {bad[0]} (need 0 < gamma < 1)")
+    scales = DEFAULT_VARIANCE_SCALES if args.variance_scales is None else args.variance_scales
+    bad = [x for x in scales if not (math.isfinite(x) and x >= 0)]
+    if bad:
+        raise CommandLineError(f"--variance-scales: {bad[0]} (need finite values >= 0)")
+    if args.stations and len(args.stations) != 1:
+        raise CommandLineError(f"--stations: {len(args.stations)} files (paper-d takes one)")
+    station = load_station(Path(args.stations[0])) if args.stations else None
+    out = Path(args.out or "paper_d_out")
+    report = run_paper_d(
+        cycles=args.cycles,
+        n_opts=n_opts,
+        gammas=gammas,
+        variance_scales=scales,
+        seed=args.seed,
+        workers=args.workers,
+        station=station,
+        progress=lambda msg: print(msg, file=sys.stderr, flush=True),
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    shape = check_shape(report, report["scan_gamma"])
+    report["shape"] = shape.__dict__
+    text = format_report(report)
+    print(text)
+    record = {
+        **report,
+        "provenance": provenance(seed=args.seed, command="esig experiment paper-d"),
+    }
+    with atomic_output(out / "report.json") as tmp:
+        tmp.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+    with atomic_output(out / "paper_d.txt") as tmp:
+        tmp.write_text(text + "\n", encoding="utf-8")
+    from stations.plots.online import (  # matplotlib only here
+        plot_energy_probability,
+        plot_makespan_variance,
+        plot_variance_gain,
+    )
+
+    for png in (
+        plot_energy_probability(report, out / "energy_probability.png"),
+        plot_variance_gain(report, out / "gain_variance.png"),
+        plot_makespan_variance(report, out / "makespan_variance.png"),
+    ):
+        print(f"plot: {png}", file=sys.stderr)
+    print(f"report: {out / 'report.json'}", file=sys.stderr)
+    return 0
+
+
+def _n_opt(value: str) -> int | None:
+    if value == "completion":
+        return None
+    try:
+        n = int(value)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise CommandLineError(f"--n-opt: {value!r} (need an integer >= 1 or 'completion')")
+    return n
