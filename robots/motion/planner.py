@@ -269,14 +269,14 @@ class _Planner:
         """Zero-duration entries for AccSet/VelSet/ProcCall at time ``at`` [s]."""
         for idx, ins in pre:
             name = getattr(ins, "name", None) or type(ins).__name__
-            self.timeline.start_entry(TimelineEntry(idx, ins.source.line, name, tool), at)
+            self.timeline.start_entry(TimelineEntry.of(idx, ins, name, tool), at)
 
     def wait(self, i: int, state: JointState, tool: np.ndarray | None) -> None:
         """WaitTime: stand where the robot is."""
         tl = self.timeline
         idx, ins, _, pre = self.items[i]
         self.timeless(pre, tl.t, tool)
-        e = tl.start_entry(TimelineEntry(idx, ins.source.line, "WaitTime", tool), tl.t)
+        e = tl.start_entry(TimelineEntry.of(idx, ins, "WaitTime", tool), tl.t)
         tl.add(Rest(state.position_rad.copy(), float(ins.time_s)), [(0.0, e)])
 
     def is_flyby(self, i: int) -> bool:
@@ -361,7 +361,7 @@ class _Planner:
                 robot, lambda m: (ruckig_move(kin, state, q_target, m, t_min, label),), lim, label
             )
         p_target = tcp_position(kin, q_target, tool)
-        e = tl.start_entry(TimelineEntry(idx, ins.source.line, ins.kind, tool, lim), tl.t)
+        e = tl.start_entry(TimelineEntry.of(idx, ins, ins.kind, tool, lim), tl.t)
         duration = piece.duration_s
         nxt = items[i + 1].instruction if i + 1 < len(items) else None
         lead_in = None
@@ -507,7 +507,7 @@ class _Planner:
         idx, ins, _, pre = motion
         q_end = _move_target_q(self.kin, ins, state.position_rad)
         self.timeless(pre, tl.t, tool)
-        e = tl.start_entry(TimelineEntry(idx, ins.source.line, ins.kind, tool), tl.t)
+        e = tl.start_entry(TimelineEntry.of(idx, ins, ins.kind, tool), tl.t)
         if ins.kind == "SpotL":
             tl.add(Rest(q_end, self.weld_time_s), [(0.0, e)])
         return JointState.at_rest(q_end)
@@ -555,7 +555,7 @@ class _Planner:
         if corner is not None:
             idx, ins, _, pre = group[0]
             self.timeless(pre, tl.t, tool)
-            e = tl.start_entry(TimelineEntry(idx, ins.source.line, ins.kind, tool, lim), tl.t)
+            e = tl.start_entry(TimelineEntry.of(idx, ins, ins.kind, tool, lim), tl.t)
             tl.add(corner, [(0.0, e)])
             owners.append((0.0, e))
         for k, (idx, ins, _, pre) in enumerate(group):
@@ -563,9 +563,7 @@ class _Planner:
                 continue
             t_local = 0.0 if k == 0 else profile.time_at(spans[k - 1][0])
             self.timeless(pre, tl.t + t_local, tool)
-            e = tl.start_entry(
-                TimelineEntry(idx, ins.source.line, ins.kind, tool, lim), tl.t + t_local
-            )
+            e = tl.start_entry(TimelineEntry.of(idx, ins, ins.kind, tool, lim), tl.t + t_local)
             owners.append((t_local, e))
         return owners
 

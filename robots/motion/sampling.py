@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from robots.errors import MotionError
 from robots.model.kinematics import (
     ArmKinematics,
 )
@@ -66,9 +67,39 @@ def joint_states_at(tl: Timeline, t: np.ndarray, end_state) -> tuple[np.ndarray,
     return q, qd, qdd, qddd, owner
 
 
+#: The most samples a sampled trajectory may have. Estimated from memory: each sample holds
+#: about 40 doubles (q, q̇, q̈, q⃛, TCP position to jerk, owner), 320 B, so 10⁷ samples are
+#: ~3 GB before the energy chain copies any of it; at the default 1 kHz that is 2.8 h of
+#: motion, ~170 cycles of Station A. A longer plan comes from slow speed data over long paths
+#: (``v1`` over metres) or many long waits, and is refused at the instruction that crosses it.
+MAX_SAMPLES = 10_000_000
+
+
+def check_length(tl: Timeline, rate_hz: float) -> None:
+    """Refuse a timeline whose sampling would exceed :data:`MAX_SAMPLES`, naming the
+    instruction (line, name) during which the bound is crossed.
+
+    Raises:
+        MotionError: the trajectory would be too long.
+    """
+    if n_samples(tl.t, rate_hz) <= MAX_SAMPLES:
+        return
+    t_max = (MAX_SAMPLES - 1) / rate_hz
+    k = max(int(np.searchsorted(np.asarray(tl.entry_starts), t_max, side="right")) - 1, 0)
+    where = ""
+    if tl.entries:
+        e = tl.entries[k]
+        where = f"{e.source if e.source is not None else f'line {e.line}'}: {e.name}: "
+    raise MotionError(
+        f"{where}the trajectory reaches {tl.t:.6g} s, {n_samples(tl.t, rate_hz)} samples at "
+        f"{rate_hz:g} Hz; at most {MAX_SAMPLES} samples ({t_max:.6g} s) are planned"
+    )
+
+
 def sample_timeline(
     kin: ArmKinematics, robot, tl: Timeline, rate_hz: float, end_state
 ) -> Trajectory:
+    check_length(tl, rate_hz)
     dt = 1.0 / rate_hz
     total = tl.t
     n = n_samples(total, rate_hz)

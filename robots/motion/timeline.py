@@ -17,6 +17,12 @@ class TimelineEntry:
     name: str
     tool: np.ndarray | None
     limits: MoveLimits | None = None  # of the motion this entry owns; None: no motion
+    source: object = None  # the instruction's SourceRef (path:line:column), for messages
+
+    @classmethod
+    def of(cls, index: int, ins, name: str, tool, limits: MoveLimits | None = None):
+        """The entry of program instruction ``ins`` (its line and source) at ``index``."""
+        return cls(index, ins.source.line, name, tool, limits, ins.source)
 
 
 @dataclass

@@ -549,6 +549,12 @@ CASES: tuple[Case, ...] = (
         {"m.mod": GOOD_RAPID},
     ),
     Case(
+        "plan_too_long_trajectory",  # 1200 s at 10 kHz: above robots.motion.sampling.MAX_SAMPLES
+        ("plan", "m.mod", "--rate", "10000", "-o", "t.h5"),
+        "m.mod:5:5: WaitTime: the trajectory reaches 1200",
+        {"m.mod": rapid("    WaitTime 600;\n    WaitTime 600;")},
+    ),
+    Case(
         "plan_nan_rate",
         ("plan", "m.mod", "--rate", "nan"),
         "'nan' is not a finite number",

@@ -20,6 +20,7 @@ from robots.motion import (
     speed_for_duration,
 )
 from robots.motion.frames import robtarget_at
+from robots.motion.sampling import MAX_SAMPLES
 from robots.rapid.program import (
     AccSet,
     Frame,
@@ -231,6 +232,17 @@ def test_stops_wait_and_weld(robot, kin):
     assert still.sum() >= int(1000 * (weld + 0.5)) - 2
     assert np.max(np.abs(traj.qd[still])) == 0.0
     assert np.max(np.abs(traj.q[still] - Q_B)) < 1e-7
+
+
+def test_too_long_a_trajectory_is_refused_at_its_instruction(robot):
+    # Two 600 s waits at 10 kHz: 1.2e7 samples, above MAX_SAMPLES (1e7, ~3 GB of trajectory);
+    # the error names the wait during which the bound (1000 s) is crossed, before sampling.
+    ins = [WaitTime(600.0, SourceRef("t.mod", 2, 5)), WaitTime(600.0, SourceRef("t.mod", 3, 5))]
+    with pytest.raises(MotionError, match=r"^t\.mod:3:5: WaitTime: the trajectory reaches 1200"):
+        plan_instructions(ins, robot, Q_A, sample_rate_hz=10_000.0)
+    assert MAX_SAMPLES == 10_000_000
+    # Below the bound (one wait at 10 Hz, 6001 samples) it is planned, to the sample.
+    assert plan_instructions(ins[:1], robot, Q_A, sample_rate_hz=10.0).duration_s == 600.0
 
 
 def test_same_program_same_samples(robot, kin):
