@@ -12,6 +12,7 @@ METHOD_NAMES = (
     "timing",
     "mean",
     "makespan",
+    "makespan-cpsat",
     "normal",
     "mean+normal",
     "makespan+normal",

@@ -21,6 +21,7 @@ from stations.chance.methods import (
 from stations.errors import StationsError
 from stations.method_names import METHOD_NAMES, STOCHASTIC_METHODS
 from stations.model.station import Station
+from stations.optimize.cpsat import solve_makespan_cpsat
 from stations.optimize.makespan import solve_makespan
 from stations.optimize.mean import solve_mean
 from stations.optimize.result import OptimizationResult
@@ -59,6 +60,18 @@ def _makespan(
     return solve_makespan(station)
 
 
+def _makespan_cpsat(
+    station: Station,
+    deadline_s: float | None = None,
+    zone_orders: Mapping[str, Sequence[str]] | None = None,
+) -> OptimizationResult:
+    if zone_orders is not None:
+        raise StationsError("method makespan-cpsat chooses the zone orders itself")
+    if deadline_s is not None:
+        station = station.with_deadline(deadline_s)
+    return solve_makespan_cpsat(station)
+
+
 def _normal(
     station: Station,
     deadline_s: float | None = None,
@@ -90,6 +103,7 @@ METHODS: dict[str, Method] = {
     "timing": _timing,
     "mean": _mean,
     "makespan": _makespan,
+    "makespan-cpsat": _makespan_cpsat,
     "normal": _normal,
     "mean+normal": _choosing_orders("mean+normal", solve_mean_normal),
     "makespan+normal": _choosing_orders("makespan+normal", solve_makespan_normal),

@@ -41,7 +41,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="mean",
         help="timing: fixed zone orders (those of the fastest schedule), IPOPT; "
         "mean: zone orders and timing, BONMIN; makespan: minimum makespan at "
-        "d_min (exact). Default: mean.",
+        "d_min (exact branch and bound); makespan-cpsat: the same by OR-Tools CP-SAT. "
+        "Default: mean.",
     )
     parser.add_argument(
         "--deadline",

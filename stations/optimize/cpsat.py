@@ -1,0 +1,149 @@
+"""Minimum makespan with every operation at its fastest, by OR-Tools CP-SAT (issue 18, "Scale").
+
+The same problem as :mod:`stations.optimize.makespan` (a job shop generalised to zone blocks),
+stated for a constraint solver instead of searched by hand: an integer start per operation,
+S_b ≥ S_a + D_a on every fixed arc (robot order, precedences), one interval per zone block from
+the start of its first operation to the end of its last (its length free: a block may wait
+inside for another robot), ``NoOverlap`` over the blocks of each zone, and the makespan
+M ≥ S_i + D_i minimised. CP-SAT is the field's standard tool for this combinatorial half of the
+problem: its lazy clause generation and no-overlap propagators prove job shops the hand-written
+branch and bound cannot (scripts/bench_optimize.py).
+
+CP-SAT works on integers. Durations are counted in ticks of ``resolution_s`` and rounded
+**down**, so the model's optimum is a valid lower bound on the true minimum makespan (shorter
+durations never lengthen a schedule); the zone orders it finds are then re-timed with the true
+durations (earliest starts, :func:`stations.model.graph.earliest_starts`), which is a feasible
+schedule and so an upper bound. With integer durations (job-shop instances) the two agree
+exactly; otherwise the gap is at most one tick per operation on the critical path, and the
+result says ``optimal`` only when the gap is within :data:`OPTIMALITY_TOLERANCE_S`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from stations.errors import StationsError
+from stations.model.graph import earliest_starts, predecessor_lists, topological_order
+from stations.model.schedule import zone_orders_from_starts
+from stations.model.station import Station
+from stations.optimize.makespan import build_makespan
+from stations.optimize.result import OptimizationResult
+
+#: Tick of the integer model for non-integer durations [s]: 0.1 ms, well below the planner's
+#: 1 ms sample, so the re-timed schedule is within n_critical · 0.1 ms of the model's bound.
+RESOLUTION_S = 1e-4
+#: Gap between the re-timed makespan and the model's bound under which a result is reported
+#: optimal [s]: one planner sample.
+OPTIMALITY_TOLERANCE_S = 1e-3
+
+
+def solve_makespan_cpsat(
+    station: Station,
+    *,
+    time_limit_s: float = 60.0,
+    workers: int = 2,
+    resolution_s: float = RESOLUTION_S,
+) -> OptimizationResult:
+    """Minimum makespan with d_i = d̲_i by CP-SAT (see the module docstring).
+
+    Args:
+        station: the station (its deadline is not imposed; it is only compared).
+        time_limit_s: CP-SAT's wall-time limit [s]; when hit the status is ``limit``.
+        workers: CP-SAT's search workers (the machine has 2 cores).
+        resolution_s: tick of the integer model for non-integer durations [s].
+
+    Returns:
+        objective = makespan of the re-timed schedule [s], bound = proven lower bound [s], the
+        earliest-start schedule of the best zone orders, and those orders.
+
+    Raises:
+        StationsError: bad arguments, or CP-SAT found no schedule within its limit.
+    """
+    from ortools.sat.python import cp_model  # here: the import costs ~0.5 s
+
+    for name, value in (("time_limit_s", time_limit_s), ("resolution_s", resolution_s)):
+        if not (value > 0 and math.isfinite(value)):
+            raise StationsError(f"makespan (CP-SAT): {name} = {value!r}; must be > 0")
+    t0 = time.perf_counter()
+    problem = build_makespan(station)
+    d = np.asarray(problem.durations_s, dtype=float)
+    integral = bool(np.all(np.abs(d - np.round(d)) <= 1e-12 * np.maximum(1.0, np.abs(d))))
+    tick = 1.0 if integral else float(resolution_s)
+    p = [int(round(x)) if integral else int(math.floor(x / tick)) for x in d]
+    horizon = int(sum(p))
+    model = cp_model.CpModel()
+    s = [model.NewIntVar(0, horizon, f"S{i}") for i in range(len(p))]
+    for a, b in problem.arcs:
+        model.Add(s[b] >= s[a] + p[a])
+    by_zone: dict[str, list] = {}
+    for k, (first, last, _, zone) in enumerate(problem.blocks):
+        size = model.NewIntVar(0, horizon, f"P{k}")
+        end = model.NewIntVar(0, horizon, f"E{k}")
+        model.Add(end == s[last] + p[last])
+        by_zone.setdefault(zone, []).append(model.NewIntervalVar(s[first], size, end, f"B{k}"))
+    for intervals in by_zone.values():
+        if len(intervals) > 1:
+            model.AddNoOverlap(intervals)
+    makespan = model.NewIntVar(0, horizon, "M")
+    for i, x in enumerate(p):
+        model.Add(makespan >= s[i] + x)
+    model.Minimize(makespan)
+    solver = cp_model.CpSolver()
+    solver.parameters.max_time_in_seconds = float(time_limit_s)
+    solver.parameters.num_search_workers = int(workers)
+    solver.parameters.random_seed = 0
+    solver.parameters.interleave_search = True  # deterministic: same schedule every run
+    code = solver.Solve(model)
+    if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+        raise StationsError(
+            f"makespan (CP-SAT): no schedule within {time_limit_s} s "
+            f"(solver status {solver.StatusName(code)})"
+        )
+    # The zone orders of the solution, re-timed with the true durations.
+    arcs = list(problem.arcs)
+    for zone in by_zone:
+        ks = [k for k, blk in enumerate(problem.blocks) if blk[3] == zone]
+        ks.sort(key=lambda k: (solver.Value(s[problem.blocks[k][0]]), k))
+        arcs += [
+            (problem.blocks[a][1], problem.blocks[b][0]) for a, b in zip(ks, ks[1:], strict=False)
+        ]
+    n = len(p)
+    starts_arr = earliest_starts(topological_order(n, arcs), predecessor_lists(n, arcs), d)
+    objective = float(np.max(starts_arr + d))
+    bound = min(float(solver.BestObjectiveBound()) * tick, objective)
+    proven = code == cp_model.OPTIMAL and objective - bound <= (
+        1e-9 * max(1.0, objective) if integral else OPTIMALITY_TOLERANCE_S
+    )
+    ids = station.operation_ids
+    starts = dict(zip(ids, (float(x) for x in starts_arr), strict=True))
+    msg = (
+        f"minimum makespan {objective:.6g} s proven by CP-SAT"
+        if proven
+        else f"best makespan {objective:.6g} s, bound {bound:.6g} s (CP-SAT "
+        f"{solver.StatusName(code).lower()})"
+    )
+    if objective > station.deadline_s + 1e-9:
+        msg += f"; exceeds the deadline {station.deadline_s:.6g} s"
+    return OptimizationResult(
+        method="makespan",
+        status="optimal" if proven else "limit",
+        message=msg,
+        objective=objective,
+        objective_unit="s",
+        bound=bound,
+        durations_s={op.id: op.d_min_s for op in station.operations},
+        starts_s=starts,
+        zone_orders=zone_orders_from_starts(station, starts),
+        solve_time_s=time.perf_counter() - t0,
+        station=station,
+        deadline_s=None,
+        details={
+            "solver": "cp-sat",
+            "tick_s": tick,
+            "branches": int(solver.NumBranches()),
+            "pairs": len(problem.pairs),
+        },
+    )

@@ -1,0 +1,74 @@
+"""Minimum makespan by CP-SAT against the known optima and the hand-written branch and bound."""
+
+from __future__ import annotations
+
+import pytest
+
+from stations.errors import StationsError
+from stations.instances.jobshop import (
+    FT06,
+    FT06_OPTIMUM,
+    LA01,
+    LA01_OPTIMUM,
+    RANDOM_8X8,
+    RANDOM_8X8_OPTIMUM,
+    jobshop_station,
+    parse_jobshop,
+)
+from stations.instances.random_station import synthetic_station
+from stations.optimize.cpsat import OPTIMALITY_TOLERANCE_S, solve_makespan_cpsat
+from stations.optimize.makespan import solve_makespan
+from tests.stations.problems import three_robot_station
+
+
+@pytest.mark.parametrize(
+    "text,optimum",
+    [(FT06, FT06_OPTIMUM), (LA01, LA01_OPTIMUM), (RANDOM_8X8, RANDOM_8X8_OPTIMUM)],
+)
+def test_known_jobshop_optima(text, optimum) -> None:
+    station = jobshop_station(parse_jobshop(text))
+    result = solve_makespan_cpsat(station)
+    assert result.status == "optimal"
+    assert result.objective == optimum and result.bound == optimum  # integer data: exact
+    # The independent evaluator (stations.model.schedule) finds no broken constraint.
+    assert result.max_constraint_violation() == 0.0 and result.check().ok
+    # Deterministic (interleaved search, fixed seed): the same schedule on a second run.
+    assert solve_makespan_cpsat(station).starts_s == result.starts_s
+
+
+def test_blocks_with_precedences_match_branch_and_bound() -> None:
+    station = three_robot_station()
+    bnb, cp = solve_makespan(station), solve_makespan_cpsat(station)
+    # Non-integer durations: CP-SAT's model is rounded down to 0.1 ms ticks, its zone orders are
+    # re-timed exactly; both optima within the optimality tolerance (1 ms) of each other.
+    assert cp.status == bnb.status == "optimal"
+    assert cp.objective == pytest.approx(bnb.objective, abs=OPTIMALITY_TOLERANCE_S)
+    assert cp.bound <= bnb.objective + 1e-9  # a valid lower bound on the true optimum
+    assert cp.check().ok
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_seeded_stations_match_branch_and_bound(seed) -> None:
+    # Welding-like stations (4 robots x 5 operations, 4 zones, real durations): two independent
+    # exact methods, one optimum (1 ms: the tick rounding of CP-SAT's model, re-timed exactly).
+    station = synthetic_station(seed, n_robots=4, n_operations=20)
+    bnb, cp = solve_makespan(station), solve_makespan_cpsat(station)
+    assert bnb.status == "optimal" and cp.status == "optimal"
+    assert cp.objective == pytest.approx(bnb.objective, abs=OPTIMALITY_TOLERANCE_S)
+    assert cp.bound <= bnb.objective + 1e-9 <= cp.objective + OPTIMALITY_TOLERANCE_S + 1e-9
+    assert cp.check().ok
+
+
+def test_time_limit_and_bad_arguments() -> None:
+    station = jobshop_station(parse_jobshop(LA01))
+    # Cut short, CP-SAT either has no schedule yet (one-line error) or has one with a bound.
+    for limit in (1e-3, 0.05):
+        try:
+            result = solve_makespan_cpsat(station, time_limit_s=limit)
+        except StationsError as e:
+            assert "no schedule within" in str(e) and "\n" not in str(e)
+            continue
+        assert result.bound <= LA01_OPTIMUM <= result.objective
+        assert (result.status == "optimal") == (result.objective == result.bound)
+    with pytest.raises(StationsError, match="time_limit_s"):
+        solve_makespan_cpsat(station, time_limit_s=0.0)
