@@ -32,9 +32,10 @@ from stations.model.station import Station
 from stations.optimize.makespan import build_makespan
 from stations.optimize.result import OptimizationResult
 
-#: Tick of the integer model for non-integer durations [s]: 0.1 ms, well below the planner's
-#: 1 ms sample, so the re-timed schedule is within n_critical · 0.1 ms of the model's bound.
-RESOLUTION_S = 1e-4
+#: Tick of the integer model for non-integer durations [s]: 1 µs, so the re-timed schedule is
+#: within n_critical µs of the model's bound (90 operations: < 0.1 ms, a tenth of the planner's
+#: 1 ms sample); CP-SAT propagates bounds, so large integer domains cost it little.
+RESOLUTION_S = 1e-6
 #: Gap between the re-timed makespan and the model's bound under which a result is reported
 #: optimal [s]: one planner sample.
 OPTIMALITY_TOLERANCE_S = 1e-3

@@ -39,7 +39,7 @@ def test_known_jobshop_optima(text, optimum) -> None:
 def test_blocks_with_precedences_match_branch_and_bound() -> None:
     station = three_robot_station()
     bnb, cp = solve_makespan(station), solve_makespan_cpsat(station)
-    # Non-integer durations: CP-SAT's model is rounded down to 0.1 ms ticks, its zone orders are
+    # Non-integer durations: CP-SAT's model is rounded down to 1 µs ticks, its zone orders are
     # re-timed exactly; both optima within the optimality tolerance (1 ms) of each other.
     assert cp.status == bnb.status == "optimal"
     assert cp.objective == pytest.approx(bnb.objective, abs=OPTIMALITY_TOLERANCE_S)
