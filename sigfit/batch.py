@@ -399,23 +399,13 @@ def _assemble(
             notes.append(note("failed", f"FitError: {entry.error}", info[op_id], entry.sweep))
             lines.append(f"{ref.key}: fit failed: {entry.error}")
         else:
-            fit = entry.fit
-            sig = Signature(
-                robot=robot,
-                operation_id=op_id,
-                parameter=ref.parameter,
-                dataset=batch.dataset,
-                psi=tuple(fit.psi),
-                d_min_s=fit.d_min_s,
-                d_max_s=fit.d_max_s,
-                sweep=entry.sweep,
-                rmse_j=fit.rmse_j,
-                r2=fit.r2,
-                max_rel_error=fit.max_rel_error,
-                quality=fit.status,
-                message=fit.message,
-                operation=info[op_id],
-                provenance=provenance(
+            sig = Signature.of_fit(
+                entry.fit,
+                entry.sweep,
+                robot,
+                batch.dataset,
+                info[op_id],
+                provenance(
                     model_hash=model_hash,
                     seed=batch.unit_seed(ref),
                     parameter=ref.parameter,
@@ -477,22 +467,13 @@ def _add_envelopes(
             notes.append(SweepNote(robot, op_id, ENVELOPE, "failed", f"FitError: {e}", info[op_id]))
             lines.append(f"{key}: fit failed: {e}")
             continue
-        sig = Signature(
-            robot=robot,
-            operation_id=op_id,
-            parameter=ENVELOPE,
-            dataset=batch.dataset,
-            psi=tuple(fit.psi),
-            d_min_s=fit.d_min_s,
-            d_max_s=fit.d_max_s,
-            sweep=envelope,
-            rmse_j=fit.rmse_j,
-            r2=fit.r2,
-            max_rel_error=fit.max_rel_error,
-            quality=fit.status,
-            message=fit.message,
-            operation=info[op_id],
-            provenance=provenance(
+        sig = Signature.of_fit(
+            fit,
+            envelope,
+            robot,
+            batch.dataset,
+            info[op_id],
+            provenance(
                 model_hash=model_hash,
                 parameters=list(envelope.swept_parameters),
                 dataset=batch.dataset,

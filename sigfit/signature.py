@@ -123,12 +123,31 @@ class Signature:
                 f"{dataset!r}; it has {', '.join(sweep.datasets) or 'none'}"
             )
         fit = fit_exp2(sweep.durations_s[dataset], sweep.energies_j[dataset], bar)
-        sig = cls(
+        sig = cls.of_fit(fit, sweep, robot, dataset, operation, provenance)
+        if not fit.meets_bar:
+            warnings.warn(
+                f"signature {sig.key}: {fit.message}", SignatureQualityWarning, stacklevel=2
+            )
+        return sig
+
+    @classmethod
+    def of_fit(
+        cls,
+        fit,
+        sweep: Sweep | Envelope,
+        robot: str,
+        dataset: str,
+        operation: dict | None = None,
+        provenance: dict | None = None,
+    ) -> Signature:
+        """The signature of an existing fit (:func:`sigfit.fit.fit_exp2`) of ``sweep``'s
+        points of ``dataset``: its ψ, range and quality figures, no warning."""
+        return cls(
             robot=robot,
             operation_id=sweep.operation_id,
             parameter=sweep.parameter,
             dataset=dataset,
-            psi=fit.psi,
+            psi=tuple(fit.psi),
             d_min_s=fit.d_min_s,
             d_max_s=fit.d_max_s,
             sweep=sweep,
@@ -140,11 +159,6 @@ class Signature:
             operation=dict(operation or {}),
             provenance=dict(provenance or {}),
         )
-        if not fit.meets_bar:
-            warnings.warn(
-                f"signature {sig.key}: {fit.message}", SignatureQualityWarning, stacklevel=2
-            )
-        return sig
 
     @property
     def key(self) -> str:
