@@ -273,9 +273,13 @@ def line_time_bound_s(
     ``acc_share``, the whole bound); a jerk-limited plan of the same move under the same
     limits cannot be faster (up to TOPP-RA's discretisation). For benchmarks and tests.
     """
-    import toppra  # here: the import costs ~0.3 s, and only linear moves need it
-    from scipy.interpolate import make_interp_spline
+    path, s, q = _straight_line(kin, q_start, target_pose, tool, v_tcp_m_s, v_ori_rad_s)
+    return _bound_on_line(path, s, q, max_velocity_rad_s, max_acceleration_rad_s2, robot, acc_share)
 
+
+def _straight_line(kin, q_start, target_pose, tool, v_tcp_m_s: float, v_ori_rad_s: float):
+    """The MoveL from rest at ``q_start`` to ``target_pose``: its LinearPath, the IK knots s
+    [m] and the joint path q(s) at them [rad] (shape (len(s), dof))."""
     from robots.model.kinematics import forward_flange, ik_path
 
     start = forward_flange(kin, q_start) @ tool
@@ -287,7 +291,16 @@ def line_time_bound_s(
         np.array([v_ori_rad_s]),
     )
     s = path.knots()
-    q = ik_path(kin, path.poses(s) @ np.linalg.inv(tool), q_start)
+    return path, s, ik_path(kin, path.poses(s) @ np.linalg.inv(tool), q_start)
+
+
+def _bound_on_line(
+    path, s, q, max_velocity_rad_s, max_acceleration_rad_s2, robot, acc_share
+) -> float:
+    """:func:`line_time_bound_s` on a joint path already solved (:func:`_straight_line`)."""
+    import toppra  # here: the import costs ~0.3 s, and only linear moves need it
+    from scipy.interpolate import make_interp_spline
+
     spl = make_interp_spline(s, q, k=5)
     v_s = float(path.speed_limit(np.array([0.5 * path.length]))[0])
     dof = q.shape[1] + 1
@@ -348,29 +361,17 @@ def torque_line_time_bound_s(
     Override, the single-axis accelerations of :meth:`MoveLimits.linear` on the line's
     configurations, and the joint torque bound along the path (× Acc) [s]. For benchmarks and
     tests: the torque-limited time-optimal duration without a jerk limit."""
-    from robots.model.kinematics import forward_flange, ik_path
     from robots.motion.settings import MotionSettings
 
-    s = MotionSettings() if settings is None else settings
-    start = forward_flange(kin, q_start) @ tool
-    path = LinearPath(
-        np.array([start[:3, 3], target_pose[:3, 3]]),
-        np.array([start[:3, :3], target_pose[:3, :3]]),
-        np.array([]),
-        np.array([v_tcp_m_s]),
-        np.array([v_ori_rad_s]),
-    )
-    q = ik_path(kin, path.poses(path.knots()) @ np.linalg.inv(tool), q_start)
-    lim = MoveLimits.linear(robot, s, q[np.linspace(0, len(q) - 1, 12).astype(int)])
-    return line_time_bound_s(
-        kin,
+    ms = MotionSettings() if settings is None else settings
+    path, s, q = _straight_line(kin, q_start, target_pose, tool, v_tcp_m_s, v_ori_rad_s)
+    lim = MoveLimits.linear(robot, ms, q[np.linspace(0, len(q) - 1, 12).astype(int)])
+    return _bound_on_line(
+        path,
+        s,
+        q,
         lim.max_velocity_rad_s,
         lim.max_acceleration_rad_s2,
-        q_start,
-        target_pose,
-        tool,
-        v_tcp_m_s,
-        v_ori_rad_s,
         robot,
-        s.acc_percent / 100.0,
+        ms.acc_percent / 100.0,
     )
