@@ -29,9 +29,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from robots import load_robot
 from robots.energy.run import run_trajectory
-from robots.model.kinematics import build_kinematics
 from robots.motion import MotionSettings, plan_instructions
 from robots.motion.frames import robtarget_at
 from robots.motion.planner import plan_timeline
@@ -71,16 +69,6 @@ D_RTOL = 5e-3
 #: Halvings of the most step-like grid interval (to 1/64 of it: 0.13 % in v on the default
 #: grid, 0.03 % on the full one).
 REFINEMENTS = 6
-
-
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot("irb6640")
-
-
-@pytest.fixture(scope="module")
-def kin(robot):
-    return build_kinematics(robot)
 
 
 def _robtarget(kin, q, name: str) -> RobTarget:

@@ -54,16 +54,6 @@ Q_B = np.radians([30.0, 20.0, -10.0, 20.0, 50.0, -30.0])
 Q_C = np.radians([40.0, 5.0, -30.0, 10.0, 60.0, -20.0])
 
 
-@pytest.fixture(scope="module")
-def robot():
-    return load_robot("irb6640")
-
-
-@pytest.fixture(scope="module")
-def kin(robot):
-    return build_kinematics(robot)
-
-
 def robtarget(kin, q, name: str) -> RobTarget:
     return robtarget_at(kin, q, GUN, name)
 
