@@ -11,14 +11,14 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 from robots import load_robot
 from robots.model.dynamic_limits import TORQUE_MARGIN
 from robots.model.dynamics import trajectory_inverse_dynamics
-from robots.model.kinematics import build_kinematics, forward_flange
-from robots.motion import frame_matrix, plan_instructions, plan_program
+from robots.model.kinematics import build_kinematics
+from robots.motion import plan_instructions, plan_program
+from robots.motion.frames import robtarget_at
 from robots.rapid import parse_file
 from robots.rapid.program import (
     AccSet,
@@ -44,14 +44,7 @@ CASES = {
 
 
 def robtarget(kin, q, tool: ToolData, name: str) -> RobTarget:
-    t = forward_flange(kin, np.asarray(q)) @ frame_matrix(tool.tframe)
-    quat = pin.Quaternion(t[:3, :3])
-    return RobTarget(
-        Frame(tuple(t[:3, 3]), (quat.w, quat.x, quat.y, quat.z)),
-        kin.configuration(q),
-        (9e9,) * 6,
-        name,
-    )
+    return robtarget_at(kin, q, tool, name)
 
 
 def random_program(kin, tool, base, rng, n_moves: int = 6):
