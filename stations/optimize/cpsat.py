@@ -79,22 +79,24 @@ def solve_makespan_cpsat(
     s = [model.NewIntVar(0, horizon, f"S{i}") for i in range(len(p))]
     for a, b in problem.arcs:
         model.Add(s[b] >= s[a] + p[a])
-    by_zone: dict[str, list] = {}
+    by_zone: dict[str, list[int]] = {}  # zone → its blocks (indices into problem.blocks)
+    intervals = []
     for k, (first, last, _, zone) in enumerate(problem.blocks):
         size = model.NewIntVar(0, horizon, f"P{k}")
         end = model.NewIntVar(0, horizon, f"E{k}")
         model.Add(end == s[last] + p[last])
-        by_zone.setdefault(zone, []).append(model.NewIntervalVar(s[first], size, end, f"B{k}"))
-    for intervals in by_zone.values():
-        if len(intervals) > 1:
-            model.AddNoOverlap(intervals)
+        intervals.append(model.NewIntervalVar(s[first], size, end, f"B{k}"))
+        by_zone.setdefault(zone, []).append(k)
+    for ks in by_zone.values():
+        if len(ks) > 1:
+            model.AddNoOverlap([intervals[k] for k in ks])
     makespan = model.NewIntVar(0, horizon, "M")
     for i, x in enumerate(p):
         model.Add(makespan >= s[i] + x)
     model.Minimize(makespan)
     solver = cp_model.CpSolver()
     solver.parameters.max_time_in_seconds = float(time_limit_s)
-    solver.parameters.num_search_workers = int(workers)
+    solver.parameters.num_workers = int(workers)
     solver.parameters.random_seed = 0
     solver.parameters.interleave_search = True  # deterministic: same schedule every run
     code = solver.Solve(model)
@@ -105,9 +107,8 @@ def solve_makespan_cpsat(
         )
     # The zone orders of the solution, re-timed with the true durations.
     arcs = list(problem.arcs)
-    for zone in by_zone:
-        ks = [k for k, blk in enumerate(problem.blocks) if blk[3] == zone]
-        ks.sort(key=lambda k: (solver.Value(s[problem.blocks[k][0]]), k))
+    for ks in by_zone.values():
+        ks = sorted(ks, key=lambda k: (solver.Value(s[problem.blocks[k][0]]), k))
         arcs += [
             (problem.blocks[a][1], problem.blocks[b][0]) for a, b in zip(ks, ks[1:], strict=False)
         ]
