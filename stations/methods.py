@@ -48,28 +48,23 @@ def _mean(
     return solve_mean(station, deadline_s)
 
 
-def _makespan(
-    station: Station,
-    deadline_s: float | None = None,
-    zone_orders: Mapping[str, Sequence[str]] | None = None,
-) -> OptimizationResult:
-    if zone_orders is not None:
-        raise StationsError("method makespan chooses the zone orders itself")
-    if deadline_s is not None:
-        station = station.with_deadline(deadline_s)
-    return solve_makespan(station)
+def _minimum_makespan(name: str, solve: Callable[[Station], OptimizationResult]) -> Method:
+    """A minimum-makespan method (the zone orders its own, a deadline only compared)."""
 
+    def method(
+        station: Station,
+        deadline_s: float | None = None,
+        zone_orders: Mapping[str, Sequence[str]] | None = None,
+    ) -> OptimizationResult:
+        if zone_orders is not None:
+            raise StationsError(f"method {name} chooses the zone orders itself")
+        if deadline_s is not None:
+            station = station.with_deadline(deadline_s)
+        return solve(station)
 
-def _makespan_cpsat(
-    station: Station,
-    deadline_s: float | None = None,
-    zone_orders: Mapping[str, Sequence[str]] | None = None,
-) -> OptimizationResult:
-    if zone_orders is not None:
-        raise StationsError("method makespan-cpsat chooses the zone orders itself")
-    if deadline_s is not None:
-        station = station.with_deadline(deadline_s)
-    return solve_makespan_cpsat(station)
+    method.__name__ = f"optimize_{name.replace('-', '_')}"
+    method.__doc__ = solve.__doc__
+    return method
 
 
 def _normal(
@@ -102,8 +97,8 @@ def _choosing_orders(name: str, fn: Callable[..., OptimizationResult]) -> Method
 METHODS: dict[str, Method] = {
     "timing": _timing,
     "mean": _mean,
-    "makespan": _makespan,
-    "makespan-cpsat": _makespan_cpsat,
+    "makespan": _minimum_makespan("makespan", solve_makespan),
+    "makespan-cpsat": _minimum_makespan("makespan-cpsat", solve_makespan_cpsat),
     "normal": _normal,
     "mean+normal": _choosing_orders("mean+normal", solve_mean_normal),
     "makespan+normal": _choosing_orders("makespan+normal", solve_makespan_normal),
