@@ -1,9 +1,11 @@
 """Benchmark of the exact minimum-makespan solvers on OR-Library job shops, in one run.
 
-Prints per instance the proven optimum, what CP-SAT (``makespan-cpsat``) and the hand-written
-branch and bound (``makespan``) reach within their limits, their bounds and wall times, and the
-goals of issue 18: ft10 proven in ≤ 10 s, la16–la20 in ≤ 30 s each (2 cores). Instances and
-optima: :mod:`stations.instances.orlib` and :mod:`stations.instances.jobshop` (OR-Library).
+Prints per instance the proven optimum, what CP-SAT (``makespan-cpsat``), the hand-written
+branch and bound and method ``makespan`` (the branch and bound for a second, then CP-SAT:
+:func:`stations.optimize.cpsat.solve_minimum_makespan`) reach within their limits, their bounds
+and wall times, and the goals of issue 18: ft10 proven in ≤ 10 s, la16–la20 in ≤ 30 s each
+(2 cores). Instances and optima: :mod:`stations.instances.orlib` and
+:mod:`stations.instances.jobshop` (OR-Library).
 
 Run: python scripts/bench_cpsat.py [--limit S] [--bnb-limit S] [--only ft10,la16]
 """
@@ -15,7 +17,7 @@ import time
 
 from stations.instances.jobshop import KNOWN_OPTIMA, jobshop_station, parse_jobshop
 from stations.instances.orlib import ORLIB_OPTIMA
-from stations.optimize.cpsat import solve_makespan_cpsat
+from stations.optimize.cpsat import solve_makespan_cpsat, solve_minimum_makespan
 from stations.optimize.makespan import solve_makespan
 
 GOALS_S = {"ft10": 10.0, "la16": 30.0, "la17": 30.0, "la18": 30.0, "la19": 30.0, "la20": 30.0}
@@ -33,7 +35,8 @@ def main() -> None:
         cases = [c for c in cases if c[0] in wanted]
     print(
         f"{'instance':<8} {'optimum':>7} | {'CP-SAT':>7} {'bound':>7} {'status':>8} "
-        f"{'time [s]':>8} {'goal [s]':>8} | {'B&B':>7} {'bound':>7} {'status':>8} {'time [s]':>8}"
+        f"{'time [s]':>8} {'goal [s]':>8} | {'B&B':>7} {'bound':>7} {'status':>8} {'time [s]':>8} "
+        f"| {'makespan':>8} {'status':>8} {'time [s]':>8}"
     )
     for name, text, optimum in cases:
         station = jobshop_station(parse_jobshop(text), name)
@@ -43,6 +46,9 @@ def main() -> None:
         t0 = time.perf_counter()
         bb = solve_makespan(station, time_limit_s=args.bnb_limit)
         t_bb = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        pf = solve_minimum_makespan(station, time_limit_s=args.limit)
+        t_pf = time.perf_counter() - t0
         goal = GOALS_S.get(name)
         verdict = (
             ""
@@ -52,7 +58,8 @@ def main() -> None:
         print(
             f"{name:<8} {optimum:>7} | {cp.objective:>7.0f} {cp.bound:>7.0f} {cp.status:>8} "
             f"{t_cp:>8.2f} {goal if goal else '-':>8} | {bb.objective:>7.0f} {bb.bound:>7.0f} "
-            f"{bb.status:>8} {t_bb:>8.2f}{verdict}",
+            f"{bb.status:>8} {t_bb:>8.2f} | {pf.objective:>8.0f} {pf.status:>8} {t_pf:>8.2f}"
+            f"{verdict}",
             flush=True,
         )
 

@@ -23,7 +23,7 @@ import numpy as np
 from stations.model.graph import earliest_starts, graph_of, predecessor_lists, topological_order
 from stations.model.montecarlo import simulate_makespan
 from stations.model.stochastic import UniformDuration
-from stations.optimize.makespan import minimum_makespan_orders
+from stations.optimize.cpsat import minimum_makespan_orders
 from stations.rapid_io.build import load_rapid_station
 
 N_SAMPLES = 100_000

@@ -34,7 +34,7 @@ from stations.formats.station_file import load_station
 from stations.line.line_file import with_process_spread
 from stations.model.montecarlo import expected_makespan_s
 from stations.model.stochastic import stochastic_from_dict
-from stations.optimize.makespan import minimum_makespan_orders
+from stations.optimize.cpsat import minimum_makespan_orders
 from stations.rapid_io.build import load_rapid_station
 
 #: t^aim [s]. Table 4.2's default policy-0 mean is 97.7 s and policy 0 never goes below the

@@ -23,9 +23,8 @@ from stations.chance.methods import (
 from stations.errors import StationsError
 from stations.method_names import METHOD_NAMES, STOCHASTIC_METHODS
 from stations.model.station import Station
-from stations.optimize.cpsat import solve_makespan_cpsat
+from stations.optimize.cpsat import solve_makespan_cpsat, solve_minimum_makespan
 from stations.optimize.cyclic import solve_baseline, solve_cycle
-from stations.optimize.makespan import solve_makespan
 from stations.optimize.mean import solve_mean
 from stations.optimize.relaxation import SOURCE as RELAXATION_SOURCE
 from stations.optimize.relaxation import separable_bound_j
@@ -124,7 +123,7 @@ def _choosing_orders(name: str, fn: Callable[..., OptimizationResult]) -> Method
 METHODS: dict[str, Method] = {
     "timing": _timing,
     "mean": _mean,
-    "makespan": _minimum_makespan("makespan", solve_makespan),
+    "makespan": _minimum_makespan("makespan", solve_minimum_makespan),
     "makespan-cpsat": _minimum_makespan("makespan-cpsat", solve_makespan_cpsat),
     "normal": _normal,
     "mean+normal": _choosing_orders("mean+normal", solve_mean_normal),

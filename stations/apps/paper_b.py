@@ -25,7 +25,7 @@ from robots.assets import ASSETS_DIR
 from stations.errors import InfeasibleError, StationsError
 from stations.methods import METHODS, STOCHASTIC_METHODS
 from stations.model.montecarlo import simulate_station
-from stations.optimize.makespan import minimum_makespan_orders
+from stations.optimize.cpsat import minimum_makespan_orders
 from stations.optimize.mean import solve_mean
 
 if TYPE_CHECKING:

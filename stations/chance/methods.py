@@ -34,7 +34,7 @@ from stations.errors import InfeasibleError, StationsError
 from stations.model.graph import all_zone_orders
 from stations.model.montecarlo import simulate_station
 from stations.model.schedule import evaluate_schedule
-from stations.optimize.makespan import minimum_makespan_orders
+from stations.optimize.cpsat import minimum_makespan_orders
 from stations.optimize.mean import solve_mean
 from stations.optimize.result import OptimizationResult
 from stations.optimize.solver_output import captured_solver_output

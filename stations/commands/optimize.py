@@ -41,7 +41,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default="mean",
         help="timing: fixed zone orders (those of the fastest schedule), IPOPT; "
         "mean: zone orders and timing, BONMIN; makespan: minimum makespan at "
-        "d_min (exact branch and bound); makespan-cpsat: the same by OR-Tools CP-SAT. "
+        "d_min (exact: branch and bound, then OR-Tools CP-SAT where it has not proven "
+        "its schedule within a second); makespan-cpsat: the same by CP-SAT alone. "
         "Default: mean.",
     )
     parser.add_argument(

@@ -52,7 +52,7 @@ from stations.line.simulate import (
 )
 from stations.methods import METHODS, STOCHASTIC_METHODS
 from stations.model.stochastic import DiscreteDuration
-from stations.optimize.makespan import minimum_makespan_orders
+from stations.optimize.cpsat import minimum_makespan_orders
 
 SPLITS = ("even", "energy")
 #: Chapter 3 method of every station unless asked otherwise: the normal approximation on the

@@ -34,7 +34,7 @@ from stations.online.remaining import (
     build_remaining_problem,
     solve_remaining,
 )
-from stations.optimize.makespan import minimum_makespan_orders
+from stations.optimize.cpsat import minimum_makespan_orders
 
 if TYPE_CHECKING:
     from stations.model.station import Station

@@ -1,1 +1,1 @@
-"""Deterministic station optimisers: timing (IPOPT), mean (BONMIN), makespan (branch and bound)."""
+"""Deterministic station optimisers: timing, mean, makespan (IPOPT, BONMIN, HiGHS, CP-SAT)."""

@@ -21,6 +21,7 @@ result says ``optimal`` only when the gap is within :data:`OPTIMALITY_TOLERANCE_
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 
@@ -30,13 +31,25 @@ from stations.errors import StationsError
 from stations.model.graph import earliest_starts, predecessor_lists, topological_order
 from stations.model.schedule import zone_orders_from_starts
 from stations.model.station import Station
-from stations.optimize.makespan import TIME_LIMIT_S, build_makespan
+from stations.optimize.makespan import TIME_LIMIT_S, build_makespan, solve_makespan
 from stations.optimize.result import OptimizationResult
 
 #: Tick of the integer model for non-integer durations [s]: 1 µs, so the re-timed schedule is
 #: within n_critical µs of the model's bound (90 operations: < 0.1 ms, a tenth of the planner's
 #: 1 ms sample); CP-SAT propagates bounds, so large integer domains cost it little.
 RESOLUTION_S = 1e-6
+#: CP-SAT's full-problem subsolvers (its LNS workers stay). Measured on 2 loaded cores,
+#: CPU seconds to prove ft10 / la16 / la17 / la18 / la19 with the default portfolio of eight
+#: against these two: 28.4 / 12.5 / 2.0 / 13.3 / 21.9 against 7.8 / 3.3 / 0.3 / 1.1 / 7.4
+#: (issue 18 notes; the default interleaves all eight on two threads, so the linear-relaxation
+#: search that proves these gets an eighth of them; adding max_lp gave 15.0 / 5.3 / 1.6 / 5.1).
+SUBSOLVERS = ("default_lp", "no_lp")
+#: Wall time the branch and bound gets inside :func:`solve_minimum_makespan` before CP-SAT takes
+#: over [s]. Measured (issue 18 notes): the branch and bound proves seeded welding stations up
+#: to 8 robots x 320 operations in <= 0.1 s, where CP-SAT's model build and presolve alone take
+#: 0.3-3.4 s; on job shops it stalls (ft10: 1125 vs 930 after 60 s) while CP-SAT proves them.
+#: One second is ten times the branch and bound's easy cases and small against CP-SAT's hard ones.
+PORTFOLIO_BNB_S = 1.0
 #: Gap between the re-timed makespan and the model's bound under which a result is reported
 #: optimal [s]: one planner sample.
 OPTIMALITY_TOLERANCE_S = 1e-3
@@ -108,6 +121,7 @@ def solve_makespan_cpsat(
     solver.parameters.num_workers = int(workers)
     solver.parameters.random_seed = 0
     solver.parameters.interleave_search = True  # deterministic: same schedule every run
+    solver.parameters.subsolvers.extend(SUBSOLVERS)
     code = solver.Solve(model)
     if code not in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         raise StationsError(
@@ -159,3 +173,82 @@ def solve_makespan_cpsat(
         },
         bound_source="CP-SAT's best objective bound on durations rounded down to ticks",
     )
+
+
+def solve_minimum_makespan(
+    station: Station, *, time_limit_s: float | None = None
+) -> OptimizationResult:
+    """Minimum makespan with d_i = d̲_i by the better of the two exact solvers for the station.
+
+    The branch and bound (:func:`stations.optimize.makespan.solve_makespan`) runs first, for
+    :data:`PORTFOLIO_BNB_S`; if it has not proven its schedule by then, CP-SAT
+    (:func:`solve_makespan_cpsat`) gets the rest of ``time_limit_s``. The result is the better
+    schedule of the two, with the larger of their proven bounds (both are valid lower bounds
+    on the same problem), and ``details["solver"]`` names who found it.
+
+    Args:
+        station: the station (its deadline is not imposed; it is only compared).
+        time_limit_s: wall-time limit of both together [s] (None: :data:`TIME_LIMIT_S`).
+    """
+    t0 = time.perf_counter()
+    limit = TIME_LIMIT_S if time_limit_s is None else float(time_limit_s)
+    if not (limit > 0 and math.isfinite(limit)):
+        raise StationsError(f"makespan: time_limit_s = {time_limit_s!r}; must be > 0")
+    try:
+        bnb = solve_makespan(station, time_limit_s=min(PORTFOLIO_BNB_S, limit))
+    except StationsError:  # no schedule within its budget: CP-SAT alone
+        bnb = None
+    left = limit - (time.perf_counter() - t0)
+    if bnb is not None and (bnb.status == "optimal" or left <= 0):
+        return _portfolio(bnb, bnb, "branch and bound", t0)
+    try:
+        cp = solve_makespan_cpsat(station, time_limit_s=max(left, 1e-3))
+    except StationsError:
+        if bnb is None:  # neither found a schedule within the limit
+            raise
+        return _portfolio(bnb, bnb, "branch and bound", t0)  # CP-SAT found none: B&B's stands
+    if bnb is None or cp.objective < bnb.objective:
+        return _portfolio(cp, cp if bnb is None else bnb, "cp-sat", t0)
+    return _portfolio(bnb, cp, "branch and bound", t0)
+
+
+def _portfolio(
+    best: OptimizationResult, other: OptimizationResult, solver: str, t0: float
+) -> OptimizationResult:
+    """``best`` as method ``makespan``'s result, its bound the larger of the two proven ones."""
+    bound = min(max(best.bound, other.bound), best.objective)
+    proven = best.status == "optimal" or best.objective - bound <= OPTIMALITY_TOLERANCE_S
+    msg = (
+        f"minimum makespan {best.objective:.6g} s proven ({solver})"
+        if proven
+        else f"best makespan {best.objective:.6g} s ({solver}), bound {bound:.6g} s (time limit)"
+    )
+    if best.objective > best.station.deadline_s + 1e-9:
+        msg += f"; exceeds the deadline {best.station.deadline_s:.6g} s"
+    return dataclasses.replace(
+        best,
+        method="makespan",
+        status="optimal" if proven else "limit",
+        message=msg,
+        bound=bound,
+        solve_time_s=time.perf_counter() - t0,
+        details={**best.details, "solver": solver},
+        bound_source=best.bound_source if bound <= best.bound else other.bound_source,
+    )
+
+
+def minimum_makespan_orders(
+    station: Station, time_limit_s: float | None = None
+) -> dict[str, tuple[str, ...]]:
+    """Zone orders of the minimum expected makespan (D = d̲ + E[E]; the best found within
+    ``time_limit_s`` by :func:`solve_minimum_makespan`)."""
+    result = solve_minimum_makespan(station, time_limit_s=time_limit_s)
+    return {z: tuple(k) for z, k in result.zone_orders.items()}
+
+
+__all__ = [
+    "PORTFOLIO_BNB_S",
+    "minimum_makespan_orders",
+    "solve_makespan_cpsat",
+    "solve_minimum_makespan",
+]

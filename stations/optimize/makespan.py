@@ -384,12 +384,3 @@ def solve_makespan(
         if proven
         else "branch and bound: smallest one-machine bound of the open nodes",
     )
-
-
-def minimum_makespan_orders(
-    station: Station, time_limit_s: float | None = None
-) -> dict[str, tuple[str, ...]]:
-    """Zone orders of the minimum expected makespan (``makespan`` method, D = d̲ + E[E]; the
-    best found within ``time_limit_s``)."""
-    result = solve_makespan(station, time_limit_s=time_limit_s)
-    return {z: tuple(k) for z, k in result.zone_orders.items()}

@@ -13,6 +13,11 @@ Grossmann 1986; the "OA" of BONMIN) splits it in two:
   method ``timing`` (IPOPT, with its dual-bound certificate), give a feasible schedule: an
   upper bound.
 
+**Warm start.** Before the first master, the zone orders of the minimum makespan
+(:func:`stations.optimize.cpsat.minimum_makespan_orders`: the branch and bound, CP-SAT where it
+stalls) are timed the same way: a feasible schedule, so a loop cut short by its time limit
+still returns one, and the tangents at its durations shape the first master.
+
 Tangents at the master's and the subproblem's durations are added and the loop repeats until
 (UB − LB) ≤ gap·UB or the time limit; either way the result carries both bounds. OA is finite
 for a convex MINLP (an order once timed cannot be the master's optimum again with a lower
@@ -33,6 +38,7 @@ from scipy.sparse import coo_matrix
 from stations.errors import InfeasibleError
 from stations.model.schedule import zone_orders_from_starts
 from stations.model.station import Station
+from stations.optimize.cpsat import minimum_makespan_orders
 from stations.optimize.energy_problem import fix_pairs_by_deadline, pair_big_m_s
 from stations.optimize.relaxation import energy_minimising_duration_s
 from stations.optimize.result import OptimizationResult
@@ -45,6 +51,10 @@ RELATIVE_GAP = 1e-2
 #: not measured: the loop adds tangents where the master and the timing sit, so more initial
 #: points only enlarge the first MILP; fewer leave its first zone orders a coarse guess.
 INITIAL_TANGENTS = 5
+#: Share of the time limit the warm start's minimum-makespan search may take. Chosen: the
+#: branch and bound proves the seeded 8 x 40 stations in well under this (<= 0.1 s of 120 s),
+#: and where it stalls CP-SAT's best orders after a tenth of the budget are a good start.
+WARM_START_SHARE = 0.1
 
 
 class _Master:
@@ -180,6 +190,11 @@ class _Master:
         )
 
 
+def _order_key(orders: Mapping[str, tuple[str, ...]]) -> tuple:
+    """A hashable key of zone orders."""
+    return tuple(sorted((z, tuple(v)) for z, v in orders.items()))
+
+
 def solve_mean_outer(
     station: Station,
     deadline_s: float | None = None,
@@ -205,6 +220,19 @@ def solve_mean_outer(
     best: OptimizationResult | None = None
     lower, rounds, timed_orders = -math.inf, 0, {}
     proven = False
+    orders = minimum_makespan_orders(station, time_limit_s=WARM_START_SHARE * time_limit_s)
+    try:
+        best = solve_timing(station, orders, deadline)
+    except InfeasibleError:  # these orders miss the deadline: the masters will find others
+        pass
+    else:
+        timed_orders[_order_key(orders)] = best
+        if best.status != "optimal":
+            best = None
+        else:
+            master.add_tangents(
+                {k: best.durations_s[station.operations[k].id] for k in master.timed}
+            )
     while True:
         left = time_limit_s - (time.perf_counter() - t0)
         if left <= 0:
@@ -217,7 +245,7 @@ def solve_mean_outer(
             break
         starts = {op.id: float(x[k]) for k, op in enumerate(station.operations)}
         orders = zone_orders_from_starts(station, starts)
-        key = tuple(sorted((z, tuple(v)) for z, v in orders.items()))
+        key = _order_key(orders)
         if key not in timed_orders:
             result = solve_timing(station, orders, deadline)
             timed_orders[key] = result

@@ -13,7 +13,7 @@ from stations.errors import StationFileError
 from stations.line.line import CLEANING_ID, CONVEYOR
 from stations.line.line_file import load_line
 from stations.model.montecarlo import simulate_station
-from stations.optimize.makespan import minimum_makespan_orders
+from stations.optimize.cpsat import minimum_makespan_orders
 
 B1 = ASSETS_DIR / "stations" / "b1.json"
 

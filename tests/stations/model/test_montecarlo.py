@@ -157,7 +157,7 @@ def test_agrees_with_the_matrix_walk_draw_for_draw():
     from stations.model.graph import earliest_starts, predecessor_lists, topological_order
     from stations.model.montecarlo import simulate_station
     from stations.model.schedule import sample_makespans
-    from stations.optimize.makespan import minimum_makespan_orders
+    from stations.optimize.cpsat import minimum_makespan_orders
 
     station = load_station(paper_b_station_paths()[0])
     orders = minimum_makespan_orders(station)

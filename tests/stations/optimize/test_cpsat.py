@@ -17,6 +17,7 @@ from stations.instances.jobshop import (
 )
 from stations.instances.orlib import ORLIB_OPTIMA
 from stations.instances.random_station import synthetic_station
+from stations.optimize import cpsat
 from stations.optimize.cpsat import OPTIMALITY_TOLERANCE_S, solve_makespan_cpsat
 from stations.optimize.makespan import solve_makespan
 from tests.stations.problems import three_robot_station
@@ -90,3 +91,31 @@ def test_time_limit_and_bad_arguments() -> None:
         assert (result.status == "optimal") == (result.objective == result.bound)
     with pytest.raises(StationsError, match="time_limit_s"):
         solve_makespan_cpsat(station, time_limit_s=0.0)
+
+
+@pytest.mark.parametrize("budget_s", [0.0, 0.05, 10.0])
+def test_portfolio_proves_la02_whoever_finds_it(monkeypatch, budget_s) -> None:
+    # Method makespan runs the branch and bound for PORTFOLIO_BNB_S, then CP-SAT. With no
+    # budget (the branch and bound finds nothing), a tiny one (found, not proven) and a large one
+    # (proven by the branch and bound, ~1-4 s) the result is la02's proven optimum 655, its bound
+    # the same (integer data: exact) and its schedule passes the independent evaluator.
+    monkeypatch.setattr(cpsat, "PORTFOLIO_BNB_S", budget_s)
+    name, text, optimum = next(case for case in ORLIB_OPTIMA if case[0] == "la02")
+    result = cpsat.solve_minimum_makespan(jobshop_station(parse_jobshop(text), name))
+    assert result.method == "makespan" and result.status == "optimal"
+    assert result.objective == optimum and result.bound == optimum
+    assert result.check().ok
+    if budget_s == 0.0:  # the branch and bound had no time: CP-SAT found it
+        assert result.details["solver"] == "cp-sat"
+
+
+def test_portfolio_bound_never_above_objective() -> None:
+    # Stopped early on ft10 (optimum 930): a feasible schedule, a bound from whichever solver
+    # proved more, bound <= optimum <= objective, and the status says it was not proven.
+    name, text, optimum = next(case for case in ORLIB_OPTIMA if case[0] == "ft10")
+    result = cpsat.solve_minimum_makespan(
+        jobshop_station(parse_jobshop(text), name), time_limit_s=1.5
+    )
+    assert result.check().ok
+    assert result.bound <= optimum <= result.objective
+    assert result.status == ("optimal" if result.bound == result.objective else "limit")

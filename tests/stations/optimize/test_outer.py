@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from stations.instances.random_station import synthetic_station
+from stations.optimize import outer
+from stations.optimize.cpsat import minimum_makespan_orders
 from stations.optimize.energy_problem import fix_pairs_by_deadline
 from stations.optimize.mean import OUTER_APPROXIMATION_PAIRS, solve_mean
 from stations.optimize.outer import solve_mean_outer
+from stations.optimize.timing import solve_timing
 from tests.stations.problems import three_robot_station
 
 
@@ -40,3 +45,19 @@ def test_auto_uses_outer_approximation_only_above_the_threshold() -> None:
     result = solve_mean(large, time_limit_s=300.0)
     assert result.details["solver"].startswith("outer-approximation")
     assert result.status == "optimal" and result.gap <= 1e-4 and result.check().ok
+
+
+def test_a_loop_cut_before_its_first_master_returns_the_warm_start(monkeypatch) -> None:
+    # The warm start (the minimum makespan's zone orders, timed by IPOPT) is a feasible schedule
+    # before any MILP: if the master finds nothing in its time, the loop returns exactly that
+    # schedule with status limit, never "no schedule".
+    station = synthetic_station(0, n_robots=5, n_operations=20, n_zones=3, zone_visits_per_robot=4)
+    monkeypatch.setattr(outer._Master, "solve", lambda self, *a: (-math.inf, None, False))
+    result = solve_mean_outer(station)
+    orders = minimum_makespan_orders(station)
+    warm = solve_timing(station, orders, station.deadline_s)
+    assert result.status == "limit" and result.check().ok
+    assert result.zone_orders == warm.zone_orders
+    assert result.objective == pytest.approx(
+        warm.objective, rel=1e-12
+    )  # the same NLP, solved twice
