@@ -39,10 +39,11 @@ from stations.optimize.result import OptimizationResult
 #: 1 ms sample); CP-SAT propagates bounds, so large integer domains cost it little.
 RESOLUTION_S = 1e-6
 #: CP-SAT's full-problem subsolvers (its LNS workers stay). Measured on 2 loaded cores,
-#: CPU seconds to prove ft10 / la16 / la17 / la18 / la19 with the default portfolio of eight
-#: against these two: 28.4 / 12.5 / 2.0 / 13.3 / 21.9 against 7.8 / 3.3 / 0.3 / 1.1 / 7.4
-#: (issue 18 notes; the default interleaves all eight on two threads, so the linear-relaxation
-#: search that proves these gets an eighth of them; adding max_lp gave 15.0 / 5.3 / 1.6 / 5.1).
+#: CPU seconds to prove ft10 / la16 / la17 / la18 / la19 / la20 with the default portfolio of
+#: eight against these two: 28.4 / 12.5 / 2.0 / 13.3 / 21.9 / 13.6 against 7.8 / 3.3 / 0.3 /
+#: 1.1 / 7.4 / 2.4 (issue 18 notes; the default interleaves all eight on two threads, so the
+#: linear-relaxation search that proves these gets an eighth of them; adding max_lp gave
+#: 15.0 / 5.3 / 1.6 / 5.1 / 13.9 / 6.1).
 SUBSOLVERS = ("default_lp", "no_lp")
 #: Wall time the branch and bound gets inside :func:`solve_minimum_makespan` before CP-SAT takes
 #: over [s]. Measured (issue 18 notes): the branch and bound proves seeded welding stations up
