@@ -67,6 +67,10 @@ MEAN_CHANGE_BANDS = {
     "optimised_p1": (-0.005, 0.005),
     "optimised_p2": (-0.03, -0.01),
 }
+#: How cleaning enters each station's chance constraint in the experiment: the thesis's
+#: normal approximation of a station's whole stochastic part (L141), the jumps of Fig. 2.2
+#: included; the optimised timings are then simulated with the jumps as they are (L404).
+CLEANING = "normal"
 POLICY_KEYS = ("default_p0", "optimised_p0", "optimised_p1", "optimised_p2")
 
 
@@ -191,10 +195,13 @@ def run_paper_c(
     split: str = "even",
     method: str = DEFAULT_METHOD,
     progress: Callable[[str], None] | None = None,
+    cleaning: str = CLEANING,
 ) -> tuple[dict[str, Any], dict[str, LineResult]]:
     """Optimise and simulate every model's line; returns (report, results by model)."""
     results = {
-        m: optimise_line(line, 0, split, method, n_cycles, seed, progress=progress)
+        m: optimise_line(
+            line, 0, split, method, n_cycles, seed, cleaning=cleaning, progress=progress
+        )
         for m, line in lines.items()
     }
     models = {}
@@ -212,6 +219,7 @@ def run_paper_c(
             "seed": seed,
             "split": split,
             "method": method,
+            "cleaning": cleaning,
             "policy_of_deadline": 0,
         },
     }

@@ -19,6 +19,7 @@ NAME = "line"
 HELP = "Production lines (Paper C): optimise every station of a line and simulate its policies."
 
 SPLIT_CHOICES = ("even", "energy")  # stations.line.optimize.SPLITS, without loading it
+CLEANING_CHOICES = ("bounded", "normal")  # stations.line.optimize.CLEANING_MODELS, likewise
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -40,6 +41,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         choices=STOCHASTIC_METHODS,
         default="makespan+normal",
         help="Chapter 3 method of every station (default makespan+normal)",
+    )
+    parser.add_argument(
+        "--cleaning",
+        choices=CLEANING_CHOICES,
+        default="bounded",
+        help="how tool-cleaning jumps enter each station's chance constraint: bounded keeps "
+        "every gamma_z; normal is the thesis's normal approximation (default bounded)",
     )
     parser.add_argument(
         "--cycles", type=positive_int, default=100_000, metavar="K", help="simulated cycles"
@@ -72,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
         n_cycles=args.cycles,
         seed=args.seed,
         include_outer=args.outer,
+        cleaning=args.cleaning,
         progress=None if args.json else (lambda m: print(m, file=sys.stderr, flush=True)),
     )
     if args.json:

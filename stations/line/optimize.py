@@ -19,6 +19,17 @@ of the line's miss probability ε = 1 − γ into ε_z = 1 − γ_z:
   step geometrically damped towards the previous split), every station keeps a floor share
   (ε·:data:`FLOOR_SHARE`) and the best split found, even included, is returned.
 
+Tool cleaning enters each station's chance constraint in one of two ways (``cleaning``):
+
+- ``normal`` (the thesis): the station's stochastic part, cleaning jumps included, is
+  approximated as normal (L141: "assumed to be, or possible to approximate as, normally
+  distributed"; Fig. 2.2 is one robot's execution time, its jumps the cleaning levels), so
+  the jumps enter the Chapter 3 methods by their mean and variance; the optimised timing is
+  then simulated with the jumps as they are (L404), which shows where the approximation
+  misses.
+- ``bounded`` (beyond the thesis): :func:`cleaning_bounds`, which keeps P(X_z ≤ t_d) ≥ γ_z
+  for discrete jumps at the price of timing every station for its rarer big cleanings.
+
 The deadline is t_d = t^aim (policy 0), or t^aim raised by what policy 1 or 2 gains on the
 unoptimised line's mean cycle time (L299). A station that misses t_d even at its fastest
 timing cannot be optimised: it keeps its default timing and saves nothing (thesis Fig. 4.8,
@@ -55,6 +66,8 @@ from stations.model.stochastic import DiscreteDuration
 from stations.optimize.makespan import minimum_makespan_orders
 
 SPLITS = ("even", "energy")
+#: How tool cleaning enters each station's chance constraint (module docstring).
+CLEANING_MODELS = ("normal", "bounded")
 #: Chapter 3 method of every station unless asked otherwise: the normal approximation on the
 #: zone orders of the minimum expected makespan (the orders the unoptimised station runs in,
 #: so default and optimised differ in timing only).
@@ -122,6 +135,7 @@ class LineResult:
         line: the line.
         policy: the policy whose cycle time set t_d.
         split: ``even`` or ``energy``; method: the Chapter 3 method of every station.
+        cleaning: ``normal`` or ``bounded``, how cleaning enters the chance constraints.
         deadline_s: t_d [s].
         plans: per station, the optimised timing; defaults: the unoptimised timing.
         runs: ``default_p0`` … ``optimised_p2``: the simulated line per policy.
@@ -134,6 +148,7 @@ class LineResult:
     policy: int
     split: str
     method: str
+    cleaning: str
     deadline_s: float
     plans: tuple[StationPlan, ...]
     defaults: tuple[StationPlan, ...]
@@ -170,6 +185,7 @@ class LineResult:
             "policy": self.policy,
             "split": self.split,
             "method": self.method,
+            "cleaning": self.cleaning,
             "deadline_s": self.deadline_s,
             "relative_energy": self.relative_energy,
             "energy_j": self.energy_j,
@@ -198,7 +214,7 @@ class LineResult:
             f"line {self.line.name}: {self.line.n_stations} stations, t_aim = "
             f"{self.line.aim_s:.3f} s, t_d = {self.deadline_s:.3f} s (policy {self.policy}), "
             f"gamma = {self.line.gamma} split {self.split} (bound {self.line_gamma_bound:.5f}), "
-            f"method {self.method}",
+            f"method {self.method}, cleaning {self.cleaning}",
             f"{'station':8} {'gamma_z':>9} {'status':>10} {'energy [kJ]':>12} "
             f"{'default [kJ]':>12} {'relative':>8}",
         ]
@@ -268,17 +284,27 @@ def cleaning_bounds(ls: LineStation, gamma: float) -> list[tuple[float, float]]:
 
 
 def optimise_station(
-    ls: LineStation, deadline_s: float, gamma: float, method: str, default: StationPlan
+    ls: LineStation,
+    deadline_s: float,
+    gamma: float,
+    method: str,
+    default: StationPlan,
+    cleaning: str = "bounded",
 ) -> StationPlan:
     """Station z by ``method`` under P(X_z ≤ t_d) ≥ γ_z; the default timing when infeasible.
 
-    Discrete cleaning is bounded as :func:`cleaning_bounds` says; of its candidates the one
-    with the least energy is kept. ``multiplier_j`` is then dE/d(log γ'), and as γ' = γ_z/(1−q)
+    ``cleaning="normal"``: the cleaning jumps enter the method as they are (by their mean and
+    variance in the normal approximation, the thesis). ``"bounded"``: discrete cleaning is
+    bounded as :func:`cleaning_bounds` says; of its candidates the one with the least energy
+    is kept. ``multiplier_j`` is then dE/d(log γ'), and as γ' = γ_z/(1−q)
     with q fixed, dE/d(log γ_z) too.
     """
+    if cleaning not in CLEANING_MODELS:
+        raise StationsError(f"cleaning: {cleaning!r} is not one of {', '.join(CLEANING_MODELS)}")
     best = None
     reasons = []
-    for level, g_eff in cleaning_bounds(ls, gamma):
+    levels = cleaning_bounds(ls, gamma) if cleaning == "bounded" else [(math.nan, gamma)]
+    for level, g_eff in levels:
         if math.isnan(level):
             view = ls.line_view(deadline_s, gamma)
         else:
@@ -402,6 +428,7 @@ def optimise_line(
     n_cycles: int = DEFAULT_CYCLES,
     seed: int = 0,
     include_outer: bool = False,
+    cleaning: str = "bounded",
     progress: Callable[[str], None] | None = None,
 ) -> LineResult:
     """Optimise every station of the line and check the line by simulation.
@@ -413,12 +440,14 @@ def optimise_line(
         method: a stochastic method of :data:`stations.methods.METHODS`.
         n_cycles: simulated cycles of every check.
         seed: seed of every simulation.
+        cleaning: ``bounded`` (keeps every γ_z, beyond the thesis) or ``normal`` (the
+            thesis's normal approximation of the cleaning jumps, L141), module docstring.
         include_outer: simulate T^outer (the line's outer disturbances); the thesis's policy
             comparison (and Table 4.2, "minus outliers") leaves them out.
         progress: called with one line per step.
 
     Raises:
-        StationsError: unknown policy, split or method, or n_cycles < 2.
+        StationsError: unknown policy, split, method or cleaning, or n_cycles < 2.
     """
     say = progress or (lambda _msg: None)
     if policy not in POLICIES:
@@ -430,6 +459,8 @@ def optimise_line(
             f"method: {method!r} is not a chance-constrained method "
             f"({', '.join(STOCHASTIC_METHODS)})"
         )
+    if cleaning not in CLEANING_MODELS:
+        raise StationsError(f"cleaning: {cleaning!r} is not one of {', '.join(CLEANING_MODELS)}")
     if n_cycles < 2:
         raise StationsError(f"n_cycles: {n_cycles} (need >= 2 for a variance)")
     t0 = time.perf_counter()
@@ -451,7 +482,7 @@ def optimise_line(
     def solve_all(gs) -> tuple[StationPlan, ...]:
         out = []
         for ls, g, d in zip(line.stations, gs, defaults, strict=True):
-            plan = optimise_station(ls, t_d, g, method, d)
+            plan = optimise_station(ls, t_d, g, method, d, cleaning)
             say(
                 f"  {ls.name}: gamma_z {g:.6f} {plan.status} {plan.energy_j / 1e3:.2f} kJ "
                 f"of {plan.default_energy_j / 1e3:.2f} kJ"
@@ -488,6 +519,7 @@ def optimise_line(
         policy=policy,
         split=split,
         method=method,
+        cleaning=cleaning,
         deadline_s=t_d,
         plans=best,
         defaults=defaults,

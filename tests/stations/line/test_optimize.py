@@ -7,8 +7,10 @@ import math
 
 import pytest
 
-from stations.commands.line import SPLIT_CHOICES
+from stations.commands.line import CLEANING_CHOICES, SPLIT_CHOICES
+from stations.errors import StationsError
 from stations.line.optimize import (
+    CLEANING_MODELS,
     SPLITS,
     default_plan,
     energy_split_step,
@@ -108,6 +110,33 @@ def test_cleaning_bound_keeps_the_chance_constraint_the_normal_form_misses():
     assert plan.energy_j > bare.energy_j  # the bound costs energy: it is conservative
 
 
+def test_normal_cleaning_is_the_thesis_s_approximation_and_its_misses_show_in_simulation():
+    """cleaning="normal" (L141) times the station as the bare Chapter 3 method does, jumps by
+    their mean and variance; the line's simulation of that timing (L404) shows the misses."""
+    line = chain_line((2.0,), gamma=0.997)
+    ls = line.stations[0]
+    view = ls.line_view(8.0, 0.997)
+    bare = METHODS["makespan+normal"](view, deadline_s=8.0, gamma=0.997, mc_samples=0)
+    d = default_plan(ls, 8.0, 0.997)
+    plan = optimise_station(ls, 8.0, 0.997, "makespan+normal", d, cleaning="normal")
+    # the same solve of the same problem: identical to solver round-off
+    assert plan.energy_j == pytest.approx(bare.energy_j, rel=1e-9)
+    res = optimise_line(line, cleaning="normal", n_cycles=CYCLES, seed=2)
+    assert res.cleaning == "normal"
+    # 1e5 cycles: Wilson half-width about 0.001 at 0.98; the jump of probability 0.05 beyond
+    # the normal's margin makes the line miss its aim in about 2 % of cycles, not 0.3 %
+    assert res.aim["optimised"].upper < 0.997 - 0.005
+    bounded = optimise_line(line, n_cycles=CYCLES, seed=2)
+    assert bounded.aim["optimised"].lower >= 0.997 - 0.005
+    assert res.energy_j < bounded.energy_j  # the approximation spends the bound's margin
+
+
+def test_unknown_cleaning_model_is_an_error():
+    with pytest.raises(StationsError, match="cleaning: 'exact' is not one of normal, bounded"):
+        optimise_line(chain_line((2.0,)), cleaning="exact", n_cycles=10)
+
+
 def test_cli_split_names_are_the_library_s():
     # the CLI keeps its own copy so that `esig --help` loads no solver
     assert SPLIT_CHOICES == SPLITS
+    assert sorted(CLEANING_CHOICES) == sorted(CLEANING_MODELS)
