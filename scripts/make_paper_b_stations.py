@@ -1,6 +1,14 @@
 """Generate the stochastic stations B1–B3 (thesis §4.2, Paper B) as station files.
 
-    /tmp/venv/bin/python scripts/make_paper_b_stations.py [-o assets/stations]
+    python scripts/make_paper_b_stations.py --physics [-o assets/stations]
+    python scripts/make_paper_b_stations.py [-o assets/stations]
+
+``--physics`` writes ``station_b1.json`` … ``station_b3.json``, the three Paper B stations of
+``esig experiment paper-b``, from Station B (``assets/stations/station_b.json``: its moves and
+their signatures from esig's own motion and energy chain, ``scripts/make_station_b.py``);
+see :func:`physics_station` and ``assets/stations/paper_b.md``. Without it, the synthetic
+``b1.json`` … ``b3.json`` below (small fixtures of the tests since the physics stations
+replaced them in the experiment).
 
 Paper B's three stations are not public. These stand-ins copy what the thesis says of them:
 four IRB6640 spot-welding robots, about 20 operations each (moves alternating with welds),
@@ -33,13 +41,14 @@ thesis's 9, 11 and 18 % (the generator was fixed before the experiment was run):
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 from pathlib import Path
 
 import numpy as np
 
 from stations.apps.paper_b import initial_deadline_s
-from stations.formats.station_file import save_station
+from stations.formats.station_file import load_station, save_station
 from stations.model.energy import Exp2Signature
 from stations.model.station import Operation, Station
 from stations.model.stochastic import UniformDuration
@@ -111,10 +120,81 @@ def make_station(name: str) -> Station:
     return station.with_deadline(round(t_d0, 3))
 
 
+#: Welds each robot of Station B leaves out, per station, by the robots' rank in Station B
+#: (latest to end first): the deficits of :data:`WELDS` (its largest count minus each robot's,
+#: B1 0, 0, 1, 1; B2 0, 1, 2, 3; B3 0, 2, 3, 4), the slack pattern designed for B1–B3 above,
+#: applied to Station B's robots as they are. Fixed before any run (paper_b.md).
+SKIPPED_BY_RANK = {name: tuple(max(w) - n for n in w) for name, w in WELDS.items()}
+
+
+def robot_end_times_s(station: Station) -> dict[str, float]:
+    """When each robot ends at every d_i = d̲_i, welds at their mean, in the zone orders of
+    the minimum expected makespan [s] (the schedule Fig. 4.5 shows)."""
+    from stations.model.schedule import evaluate_schedule
+    from stations.optimize.makespan import minimum_makespan_orders
+
+    sched = evaluate_schedule(station, {}, minimum_makespan_orders(station), deadline_s=None)
+    return {
+        r: max(sched.completions_s[station.operations[k].id] for k in seq)
+        for r, seq in station.robot_sequences.items()
+    }
+
+
+def physics_station(station_b: Station, name: str) -> Station:
+    """Paper B's station ``name`` from Station B's physics.
+
+    Every move of Station B is kept with its signature (from esig's chain); every weld is
+    E_i ~ U(1.25, 1.55) s, d = 0 (thesis §4.2); the robot of rank r (by when it ends in
+    Station B) leaves out ``SKIPPED_BY_RANK[name][r]`` welds, its last ones outside the shared
+    zones: the spots another station of the line welds. The robot still stops at the spot
+    (the programmed fine point), so each move and its signature stay exactly as swept; the
+    robot's cycle is the weld shorter. t_d,0 as for the synthetic stations.
+    """
+    ends = robot_end_times_s(station_b)
+    ranked = sorted(station_b.robots, key=lambda r: -ends[r])
+    skip = dict(zip(ranked, SKIPPED_BY_RANK[name], strict=True))
+    dropped = set()
+    for robot, n in skip.items():
+        free = [
+            op.id
+            for op in station_b.operations
+            if op.robot == robot and op.kind == "process" and not op.zones
+        ]
+        dropped.update(free[len(free) - n :] if n else [])
+    ops = tuple(
+        dataclasses.replace(op, d_min_s=0.0, stochastic=WELD_TIME) if op.kind == "process" else op
+        for op in station_b.operations
+        if op.id not in dropped
+    )
+    station = dataclasses.replace(
+        station_b, name=name.upper(), gamma=0.99, operations=ops, deadline_s=100.0
+    )
+    t_d0 = initial_deadline_s(station, n_samples=100_000, seed=0)
+    return station.with_deadline(round(t_d0, 3))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("-o", "--out", default="assets/stations", type=Path)
+    parser.add_argument("--physics", action="store_true", help="station_b1..3 from Station B")
     args = parser.parse_args()
+    if args.physics:
+        source = args.out / "station_b.json"
+        station_b = load_station(source)
+        for name in SEEDS:
+            station = physics_station(station_b, name)
+            path = save_station(
+                station,
+                args.out / f"station_{name}.json",
+                command="python scripts/make_paper_b_stations.py --physics",
+                source=source.name,
+                skipped_welds_by_rank=list(SKIPPED_BY_RANK[name]),
+                description="Paper B station from Station B's physics, see "
+                "assets/stations/paper_b.md",
+            )
+            n_welds = sum(op.kind == "process" for op in station.operations)
+            print(f"{path}: {n_welds} welds, t_d,0 = {station.deadline_s:.3f} s")
+        return
     for name in SEEDS:
         station = make_station(name)
         path = save_station(

@@ -83,12 +83,18 @@ experiments add the stochastic part.
 """
 
 
-def write_station_file(folder: Path, library: Path, path: Path) -> int:
-    """The station of ``folder`` with the library's signatures and stochastic welds."""
+def write_station_file(folder: Path, library: Path, path: Path, workers: int | None) -> int:
+    """The station of ``folder`` with the library's signatures and stochastic welds.
+
+    The library is swept first when ``library`` does not exist (resumable: an interrupted
+    sweep continues from its journal when the same command is run again).
+    """
+    from stations.apps.paper_c import station_library
     from stations.formats.station_file import save_station
     from stations.model.stochastic import stochastic_from_dict
     from stations.rapid_io.build import load_rapid_station
 
+    station_library(folder, library, workers=workers, progress=print)  # built unless present
     station = load_rapid_station(folder, library).station
     spread = stochastic_from_dict(WELD_SPREAD)
     ops = tuple(
@@ -97,7 +103,12 @@ def write_station_file(folder: Path, library: Path, path: Path) -> int:
     )
     station = dataclasses.replace(station, name="StationB", operations=ops)
     save_station(
-        station, path, command="scripts/make_station_b.py --station-file", library=str(library)
+        station,
+        path,
+        command="python scripts/make_station_b.py " + " ".join(sys.argv[1:]),
+        library=library.name,
+        library_sweep="stations.apps.paper_c.station_library (the sweep of esig demo)",
+        weld_spread=WELD_SPREAD,
     )
     timed = sum(op.is_timed for op in station.operations)
     print(f"{path}: {len(ops)} operations, {timed} with signatures, t_d {station.deadline_s:.3f} s")
@@ -112,9 +123,12 @@ def main() -> int:
     )
     parser.add_argument("--library", help="signature library of the written modules")
     parser.add_argument("--station-file", help="write the station file (needs --library)")
+    parser.add_argument("--workers", type=int, default=None, help="sweep workers (default: CPUs)")
     args = parser.parse_args()
     if args.station_file:
-        return write_station_file(Path(args.out), Path(args.library), Path(args.station_file))
+        return write_station_file(
+            Path(args.out), Path(args.library), Path(args.station_file), args.workers
+        )
     from robots import load_robot
     from robots.model.kinematics import build_kinematics
 
