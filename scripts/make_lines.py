@@ -1,5 +1,6 @@
 """Write the ten-station stand-in lines of Paper C (thesis §4.3): ``assets/lines/line_a.json``
-(ten copies of Station A) and ``line_b.json`` (ten copies of the B-type station B1), and
+(ten copies of Station A) and ``line_b.json`` (ten copies of Station B, the B-type station from
+physics, ``assets/stations/station_b.json``), and
 ``assets/lines/README.md`` with every number and its reason.
 
 The thesis had the real line's stochastic data but full models of two stations only, so it
@@ -96,7 +97,7 @@ def line_dict(name: str, model: str, ref: str, station, weld_spread) -> dict:
         "stations": stations,
         "buffers": [0] * (len(SLACK_S) - 1),
         "outer": OUTER,
-        "provenance": provenance(command="scripts/make_lines.py", model=model),
+        "provenance": provenance(command="python scripts/make_lines.py", model=model),
     }
 
 
@@ -106,10 +107,10 @@ def main() -> None:
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     a = load_rapid_station(ASSETS_DIR / "stations" / "station_a").station
-    b = load_station(ASSETS_DIR / "stations" / "b1.json")
+    b = load_station(ASSETS_DIR / "stations" / "station_b.json")
     for fname, data in (
         ("line_a.json", line_dict("line_a", "A", "../stations/station_a", a, WELD_SPREAD_A)),
-        ("line_b.json", line_dict("line_b", "B", "../stations/b1.json", b, None)),
+        ("line_b.json", line_dict("line_b", "B", "../stations/station_b.json", b, None)),
     ):
         with atomic_output(args.out / fname) as tmp:
             tmp.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")

@@ -311,7 +311,7 @@ def _method_row(
 
 
 def paper_b_station_paths() -> list:
-    """assets/stations/b1.json … b3.json of the repository."""
-
+    """assets/stations/station_b1.json … station_b3.json: Paper B's three stations from
+    Station B's physics (``scripts/make_paper_b_stations.py --physics``)."""
     root = ASSETS_DIR / "stations"
-    return [root / f"b{k}.json" for k in (1, 2, 3)]
+    return [root / f"station_b{k}.json" for k in (1, 2, 3)]

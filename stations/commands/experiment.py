@@ -1,7 +1,7 @@
 """``esig experiment paper-b|paper-c|paper-d|paper-e``: the experiments of thesis §4.2 (Paper B),
 §4.3 (Paper C) and §5.3 (Papers D and E).
 
-paper-b runs :func:`stations.apps.paper_b.run_paper_b` on assets/stations/b1.json … b3.json and
+paper-b runs :func:`stations.apps.paper_b.run_paper_b` on assets/stations/station_b1..b3.json and
 writes to DIR: ``paper_b.json`` (table, settings, provenance), ``paper_b.txt`` (the printed
 table) and ``<station>_experiment.png`` (Fig. 4.6 a/b) per station.
 
@@ -122,7 +122,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--stations",
         nargs="+",
         metavar="JSON",
-        help="station files instead of assets/stations/b1..b3.json",
+        help="station files instead of assets/stations/station_b1..b3.json",
     )
     parser.add_argument(
         "--models",

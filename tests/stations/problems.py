@@ -11,6 +11,7 @@ import itertools
 
 from scipy.optimize import brentq
 
+from robots.assets import ASSETS_DIR
 from stations.model.energy import Exp2Signature
 from stations.model.station import Operation, Station
 
@@ -25,6 +26,10 @@ def chain_signatures() -> list[Exp2Signature]:
         Exp2Signature((600.0, -1.2, 0.0, 0.00)),  # ψ3 = 0: monotone decreasing energy
     ]
 
+
+#: The synthetic stochastic stations B1–B3 (assets/stations/paper_b.md): small fixtures with
+#: known properties (Paper B's experiment runs on the physics ones, station_b1..3.json).
+SYNTHETIC_B_PATHS = tuple(ASSETS_DIR / "stations" / f"b{k}.json" for k in (1, 2, 3))
 
 CHAIN_D_MIN_S = (0.8, 0.5, 1.2, 0.7)
 CHAIN_D_MAX_S = (3.0, 2.0, 4.0, 1.6)

@@ -7,7 +7,9 @@ import json
 
 import pytest
 
+from stations.apps.paper_c import LINES_DIR
 from stations.cli import main
+from stations.line.line_file import load_line
 
 
 @pytest.fixture(scope="module")
@@ -38,13 +40,24 @@ def test_line_energy_is_the_sum_of_its_stations(report_b):
 
 
 def test_slack_decides_the_saving(report_b):
-    """Fig. 4.8: the station that already misses saves nothing, the one with most slack
-    saves most (assets/lines/README.md: S8 −1 s, S9 12 s)."""
-    stations = {s["name"]: s for s in report_b[1]["models"]["B"]["stations"]}
+    """Fig. 4.8: the station that already misses saves nothing, and more slack never saves
+    less (assets/lines/README.md: S8 −1 s ... S9 12 s; set through each copy's set-up time,
+    so less set-up is more slack). With Station B's signatures from physics, every station
+    with about 4 s or more reaches the signatures' energy floor (stations/line/PAPER_C.md),
+    so S9 ties with them rather than saving most as in the thesis."""
+    model = report_b[1]["models"]["B"]
+    stations = {s["name"]: s for s in model["stations"]}
     assert stations["S8"]["status"] == "infeasible"
     assert stations["S8"]["relative_energy"] == 1.0
-    others = [s["relative_energy"] for n, s in stations.items() if n not in ("S8", "S9")]
-    assert stations["S9"]["relative_energy"] < min(others)
+    line = load_line(LINES_DIR / "line_b.json")
+    by_slack = sorted(
+        (ls for ls in line.stations if ls.name != "S8"), key=lambda ls: -ls.setup_s
+    )  # least slack first
+    energies = [stations[ls.name]["relative_energy"] for ls in by_slack]
+    # IPOPT's relative tolerance on each station's energy (1e-8) with room: 1e-6
+    assert all(b <= a + 1e-6 for a, b in zip(energies, energies[1:], strict=False))
+    assert stations["S9"]["relative_energy"] == pytest.approx(min(energies), abs=1e-6)
+    assert energies[0] > energies[-1] + 1e-3  # the tightest station (S7) saves visibly less
 
 
 def test_policy_orderings_hold_on_the_line(report_b):

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from stations.apps.paper_b import paper_b_station_paths
 from stations.chance.complete import build_complete, zone_orders_from_binaries
 from stations.chance.methods import solve_mean_normal, solve_normal
 from stations.formats.station_file import load_station
+from tests.stations.problems import SYNTHETIC_B_PATHS
 
 
 @pytest.mark.parametrize("tail", ["product", "clark"])
@@ -17,7 +17,7 @@ def test_fixed_binaries_reproduce_the_normal_method(tail):
     # normal method builds it as one expression on the DAG of fixed orders. Fixing the
     # binaries to an order must give the same optimum: energy to 1e-6 relative (two IPOPT
     # runs at tol 1e-9 on differently scaled problems), binaries mapping back to the order.
-    station = load_station(paper_b_station_paths()[0])
+    station = load_station(SYNTHETIC_B_PATHS[0])
     t_d = station.deadline_s + 1.0
     start = solve_mean_normal(station, gamma=0.99, deadline_s=t_d, tail=tail, mc_samples=0)
     problem = build_complete(station, 0.99, t_d, start.durations_s, start.zone_orders, tail)

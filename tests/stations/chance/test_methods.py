@@ -6,7 +6,7 @@ import itertools
 
 import pytest
 
-from stations.apps.paper_b import initial_deadline_s, paper_b_station_paths
+from stations.apps.paper_b import initial_deadline_s
 from stations.chance.methods import (
     solve_complete,
     solve_makespan_normal,
@@ -16,6 +16,7 @@ from stations.chance.methods import (
 from stations.errors import InfeasibleError
 from stations.formats.station_file import load_station
 from stations.model.graph import all_zone_orders
+from tests.stations.problems import SYNTHETIC_B_PATHS
 
 GAMMA = 0.99
 MC = 100_000  # Wilson half-width ~0.0006 at p = 0.99
@@ -25,7 +26,7 @@ MC = 100_000  # Wilson half-width ~0.0006 at p = 0.99
 def paper_b():
     """B1–B3 with t_d,0 recomputed (20 000 cycles: enough for a deadline, fast)."""
     out = []
-    for path in paper_b_station_paths():
+    for path in SYNTHETIC_B_PATHS:
         station = load_station(path)
         out.append((station, initial_deadline_s(station, n_samples=20_000, seed=5)))
     return out

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from stations.apps.paper_b import paper_b_station_paths
 from stations.chance.normal import (
     THETA_FLOOR_S,
     build_normal_timing,
@@ -24,6 +23,7 @@ from stations.model.graph import graph_of
 from stations.model.montecarlo import simulate_station
 from stations.model.station import Operation, Station
 from stations.model.stochastic import NormalDuration, UniformDuration
+from tests.stations.problems import SYNTHETIC_B_PATHS
 
 SIG = Exp2Signature((3000.0 * np.exp(2.0), -2.0, 300.0 * np.exp(-0.5), 0.5), 1.0, 3.0)
 WELD = NormalDuration(1.4, 0.1)
@@ -61,7 +61,7 @@ def test_chain_optimum_is_known(tail):
 
 def test_casadi_moments_are_the_numpy_moments(rng):
     # The optimiser's symbolic constraint and the numerical check evaluate the same formulas.
-    station = load_station(paper_b_station_paths()[1])
+    station = load_station(SYNTHETIC_B_PATHS[1])
     orders = {
         "Z1": ("R1_m2", "R2_m2"),
         "Z2": ("R3_m1", "R2_m5"),

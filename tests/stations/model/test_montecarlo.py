@@ -152,14 +152,14 @@ def test_agrees_with_the_matrix_walk_draw_for_draw():
     # the arcs of robot order, precedences and zone orders (no PrecedenceGraph, no forced
     # block arcs). The same seed must give the same makespans up to float summation order
     # (1e-9 s). stations.model.schedule.sample_makespans is the simulator with a generator: equal.
-    from stations.apps.paper_b import paper_b_station_paths
     from stations.formats.station_file import load_station
     from stations.model.graph import earliest_starts, predecessor_lists, topological_order
     from stations.model.montecarlo import simulate_station
     from stations.model.schedule import sample_makespans
     from stations.optimize.makespan import minimum_makespan_orders
+    from tests.stations.problems import SYNTHETIC_B_PATHS
 
-    station = load_station(paper_b_station_paths()[0])
+    station = load_station(SYNTHETIC_B_PATHS[0])
     orders = minimum_makespan_orders(station)
     durations = {op.id: op.d_min_s * 1.1 for op in station.operations if op.is_timed}
     ours = simulate_station(station, orders, durations, 2000, seed=4).makespan_s
