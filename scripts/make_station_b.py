@@ -22,11 +22,12 @@ Writes ``r1.mod`` … ``r4.mod``, ``station.json`` and ``README.md``. Determinis
     python scripts/make_station_b.py --library LIB --station-file assets/stations/station_b.json
 
 turns the modules and their signature library (the sweep of ``esig demo``:
-``stations.apps.paper_c.station_library``) into a station file for ``esig experiment
-paper-b`` and the lines: the signatures from physics, every weld given the stochastic part
-:data:`WELD_SPREAD` (Paper B's spread), the deadline the controllers' interlock makespan.
-(Not yet run: the sweep of Station B, about 20 min of CPU on a quiet 2-core machine, did not
-fit the session that wrote this; see stations/line/PAPER_C.md.)
+``stations.apps.paper_c.station_library``, run first when LIB does not exist, resumable from its
+journal) into a station file for ``esig experiment paper-b`` and the lines: the signatures from
+physics, every weld given the stochastic part :data:`WELD_SPREAD` (Paper B's spread), the
+deadline the controllers' interlock makespan. The committed ``assets/stations/station_b.json``
+was made with ``--library out/station_b_library.h5 --workers 2`` (the command is in its
+provenance; about 15 min on 2 shared cores).
 """
 
 from __future__ import annotations
@@ -76,6 +77,11 @@ Paper B's stations are (thesis Fig. 4.5: less slack than Station A). Generated b
 `scripts/make_station_b.py` (reusing `scripts/make_station_a.py`; do not edit the modules by
 hand). Welds are deterministic in the modules (their timer programs); the line and Paper B
 experiments add the stochastic part.
+
+`../station_b.json` is this station as a station file, its moves' signatures from their sweep
+through esig's motion and energy chain (`python scripts/make_station_b.py --library LIB
+--station-file assets/stations/station_b.json`); Paper B's B1–B3 are made from it
+(`../paper_b.md`).
 
 | robot | targets | welds | groups (welds) |
 |---|---|---|---|
