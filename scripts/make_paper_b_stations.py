@@ -50,8 +50,10 @@ import numpy as np
 from stations.apps.paper_b import initial_deadline_s
 from stations.formats.station_file import load_station, save_station
 from stations.model.energy import Exp2Signature
+from stations.model.schedule import evaluate_schedule
 from stations.model.station import Operation, Station
 from stations.model.stochastic import UniformDuration
+from stations.optimize.makespan import minimum_makespan_orders
 
 SEEDS = {"b1": 101, "b2": 102, "b3": 103}
 WELDS = {"b1": (10, 10, 9, 9), "b2": (10, 9, 8, 7), "b3": (10, 8, 7, 6)}
@@ -130,9 +132,6 @@ SKIPPED_BY_RANK = {name: tuple(max(w) - n for n in w) for name, w in WELDS.items
 def robot_end_times_s(station: Station) -> dict[str, float]:
     """When each robot ends at every d_i = d̲_i, welds at their mean, in the zone orders of
     the minimum expected makespan [s] (the schedule Fig. 4.5 shows)."""
-    from stations.model.schedule import evaluate_schedule
-    from stations.optimize.makespan import minimum_makespan_orders
-
     sched = evaluate_schedule(station, {}, minimum_makespan_orders(station), deadline_s=None)
     return {
         r: max(sched.completions_s[station.operations[k].id] for k in seq)
