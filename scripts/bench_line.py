@@ -6,7 +6,8 @@
    blocking recursion cycle by cycle; the ideal-buffer closed form is timed too). CPU time
    of this process: the machine may be shared.
 2. The whole line optimisation, :func:`stations.line.optimize.optimise_line` (goal: ≤ 60 s
-   on 2 cores), wall and CPU time.
+   on 2 cores), wall and CPU time, with each way cleaning enters the chance constraints
+   (``bounded``, the default of ``esig line optimize``; ``normal``, that of paper-c).
 
 Prints each time with its ratio to the goal.
 
@@ -20,7 +21,13 @@ import time
 
 from robots.assets import ASSETS_DIR
 from stations.line.line_file import load_line
-from stations.line.optimize import default_plan, even_split, optimise_line, simulate_plans
+from stations.line.optimize import (
+    CLEANING_MODELS,
+    default_plan,
+    even_split,
+    optimise_line,
+    simulate_plans,
+)
 from stations.line.simulate import simulate_line
 
 N_CYCLES = 100_000
@@ -55,14 +62,15 @@ def main() -> None:
     simulate_line(x, 2, line.aim_s, [None] * (line.n_stations - 1))
     dt = time.process_time() - c0
     print(f"policy 2, ideal buffers (closed form): {dt:.3f} s ({dt / POLICY_GOAL_S:.3f} of goal)")
-    w0, c0 = time.perf_counter(), time.process_time()
-    res = optimise_line(line, n_cycles=N_CYCLES)
-    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
-    print(
-        f"optimise_line {line.name}: wall {wall:.1f} s ({wall / OPTIMISE_GOAL_S:.2f} of the "
-        f"{OPTIMISE_GOAL_S:g} s goal), CPU of this process {cpu:.1f} s; relative energy "
-        f"{res.relative_energy:.3f}"
-    )
+    for cleaning in CLEANING_MODELS:
+        w0, c0 = time.perf_counter(), time.process_time()
+        res = optimise_line(line, n_cycles=N_CYCLES, cleaning=cleaning)
+        wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+        print(
+            f"optimise_line {line.name}, cleaning {cleaning}: wall {wall:.1f} s "
+            f"({wall / OPTIMISE_GOAL_S:.2f} of the {OPTIMISE_GOAL_S:g} s goal), CPU of this "
+            f"process {cpu:.1f} s; relative energy {res.relative_energy:.3f}"
+        )
 
 
 if __name__ == "__main__":
