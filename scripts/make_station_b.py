@@ -22,11 +22,12 @@ Writes ``r1.mod`` … ``r4.mod``, ``station.json`` and ``README.md``. Determinis
     python scripts/make_station_b.py --library LIB --station-file assets/stations/station_b.json
 
 turns the modules and their signature library (the sweep of ``esig demo``:
-``stations.apps.paper_c.station_library``) into a station file for ``esig experiment
-paper-b`` and the lines: the signatures from physics, every weld given the stochastic part
-:data:`WELD_SPREAD` (Paper B's spread), the deadline the controllers' interlock makespan.
-(Not yet run: the sweep of Station B, about 20 min of CPU on a quiet 2-core machine, did not
-fit the session that wrote this; see stations/line/PAPER_C.md.)
+``stations.apps.paper_c.station_library``, run first when LIB does not exist, resumable from its
+journal) into a station file for ``esig experiment paper-b`` and the lines: the signatures from
+physics, every weld given the stochastic part :data:`WELD_SPREAD` (Paper B's spread), the
+deadline the controllers' interlock makespan. The committed ``assets/stations/station_b.json``
+was made with ``--library out/station_b_library.h5 --workers 2`` (the command is in its
+provenance; about 15 min on 2 shared cores).
 """
 
 from __future__ import annotations
@@ -77,18 +78,29 @@ Paper B's stations are (thesis Fig. 4.5: less slack than Station A). Generated b
 hand). Welds are deterministic in the modules (their timer programs); the line and Paper B
 experiments add the stochastic part.
 
+`../station_b.json` is this station as a station file, its moves' signatures from their sweep
+through esig's motion and energy chain (`python scripts/make_station_b.py --library LIB
+--station-file assets/stations/station_b.json`); Paper B's B1–B3 are made from it
+(`../paper_b.md`).
+
 | robot | targets | welds | groups (welds) |
 |---|---|---|---|
 {rows}
 """
 
 
-def write_station_file(folder: Path, library: Path, path: Path) -> int:
-    """The station of ``folder`` with the library's signatures and stochastic welds."""
+def write_station_file(folder: Path, library: Path, path: Path, workers: int | None) -> int:
+    """The station of ``folder`` with the library's signatures and stochastic welds.
+
+    The library is swept first when ``library`` does not exist (resumable: an interrupted
+    sweep continues from its journal when the same command is run again).
+    """
+    from stations.apps.paper_c import station_library
     from stations.formats.station_file import save_station
     from stations.model.stochastic import stochastic_from_dict
     from stations.rapid_io.build import load_rapid_station
 
+    station_library(folder, library, workers=workers, progress=print)  # built unless present
     station = load_rapid_station(folder, library).station
     spread = stochastic_from_dict(WELD_SPREAD)
     ops = tuple(
@@ -97,7 +109,12 @@ def write_station_file(folder: Path, library: Path, path: Path) -> int:
     )
     station = dataclasses.replace(station, name="StationB", operations=ops)
     save_station(
-        station, path, command="scripts/make_station_b.py --station-file", library=str(library)
+        station,
+        path,
+        command="python scripts/make_station_b.py " + " ".join(sys.argv[1:]),
+        library=library.name,
+        library_sweep="stations.apps.paper_c.station_library (the sweep of esig demo)",
+        weld_spread=WELD_SPREAD,
     )
     timed = sum(op.is_timed for op in station.operations)
     print(f"{path}: {len(ops)} operations, {timed} with signatures, t_d {station.deadline_s:.3f} s")
@@ -112,9 +129,12 @@ def main() -> int:
     )
     parser.add_argument("--library", help="signature library of the written modules")
     parser.add_argument("--station-file", help="write the station file (needs --library)")
+    parser.add_argument("--workers", type=int, default=None, help="sweep workers (default: CPUs)")
     args = parser.parse_args()
     if args.station_file:
-        return write_station_file(Path(args.out), Path(args.library), Path(args.station_file))
+        return write_station_file(
+            Path(args.out), Path(args.library), Path(args.station_file), args.workers
+        )
     from robots import load_robot
     from robots.model.kinematics import build_kinematics
 
