@@ -53,7 +53,7 @@ from stations.model.energy import Exp2Signature
 from stations.model.schedule import evaluate_schedule
 from stations.model.station import Operation, Station
 from stations.model.stochastic import UniformDuration
-from stations.optimize.makespan import minimum_makespan_orders
+from stations.optimize.cpsat import minimum_makespan_orders
 
 SEEDS = {"b1": 101, "b2": 102, "b3": 103}
 WELDS = {"b1": (10, 10, 9, 9), "b2": (10, 9, 8, 7), "b3": (10, 8, 7, 6)}

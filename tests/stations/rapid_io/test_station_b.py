@@ -12,7 +12,7 @@ from robots.assets import ASSETS_DIR
 from stations.formats.station_file import load_station
 from stations.model.montecarlo import simulate_station
 from stations.model.schedule import evaluate_schedule
-from stations.optimize.makespan import minimum_makespan_orders
+from stations.optimize.cpsat import minimum_makespan_orders
 from stations.rapid_io.build import load_rapid_station, parse_robot_programs
 from stations.rapid_io.description import load_station_description
 from stations.rapid_io.interlock import first_come_first_served
