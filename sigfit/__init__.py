@@ -33,6 +33,8 @@ _EXPORTS = {
     "PARAMETERS": "sigfit.operation",
     "Operation": "sigfit.operation",
     "operations": "sigfit.operation",
+    "PeakPower": "sigfit.peak",
+    "fit_peak": "sigfit.peak",
     "PipelineEvaluator": "sigfit.pipeline",
     "Signature": "sigfit.signature",
     "SignatureQualityWarning": "sigfit.signature",

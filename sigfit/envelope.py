@@ -179,6 +179,20 @@ class Envelope:
     def energies_j(self) -> dict[str, np.ndarray]:
         return {k: self._stacked([s.energies_j[k] for s in self.sweeps]) for k in self.datasets}
 
+    @property
+    def peak_powers_w(self) -> dict[str, np.ndarray]:
+        """Each point's peak power [W], per data set that every sweep recorded it for."""
+        return self._recorded("peak_powers_w")
+
+    @property
+    def standstill_powers_w(self) -> dict[str, np.ndarray]:
+        """Each point's standstill power [W], as :attr:`peak_powers_w`."""
+        return self._recorded("standstill_powers_w")
+
+    def _recorded(self, name: str) -> dict[str, np.ndarray]:
+        names = [k for k in self.datasets if all(k in getattr(s, name) for s in self.sweeps)]
+        return {k: self._stacked([getattr(s, name)[k] for s in self.sweeps]) for k in names}
+
     def sweep(self, parameter: str) -> Sweep:
         """The sweep of ``parameter``.
 
@@ -206,6 +220,7 @@ class Envelope:
                 "planned_duration_s": [float(v) for v in self.planned_durations_s],
                 "duration_s": {k: [float(v) for v in a] for k, a in self.durations_s.items()},
                 "energy_j": {k: [float(v) for v in a] for k, a in self.energies_j.items()},
+                "peak_power_w": {k: [float(v) for v in a] for k, a in self.peak_powers_w.items()},
             },
         }
 

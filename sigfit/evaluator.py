@@ -47,10 +47,20 @@ class PlannedPoint:
 
 @dataclass(frozen=True)
 class PointEnergy:
-    """What the energy chain gives for one planned point and one data set."""
+    """What the energy chain gives for one planned point and one data set.
+
+    Attributes:
+        duration_s: the run's duration [s].
+        energy_j: its energy [J].
+        peak_power_w: its peak power, from the same trace [W] (NaN: the evaluator has none).
+        standstill_power_w: the larger of the powers at the run's first and last sample, where
+            the robot stands at its stop points [W] (NaN: none).
+    """
 
     duration_s: float
     energy_j: float
+    peak_power_w: float = float("nan")
+    standstill_power_w: float = float("nan")
 
 
 @runtime_checkable

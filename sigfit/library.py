@@ -180,6 +180,9 @@ class SignatureLibrary:
             },
             "sweep": s.sweep.to_dict(),
         }
+        peak = s.peak_power
+        if peak is not None:  # for other tools; from_json refits it from the sweep
+            record["peak_power"] = peak.to_dict()
         if include_provenance:
             record["provenance"] = s.provenance
         return record
@@ -453,6 +456,23 @@ def _write_sweep(g, sweep: Sweep) -> None:
         dg.create_dataset("energy_j", data=np.asarray(sweep.energies_j[name], dtype=float))
         dg["duration_s"].attrs["unit"] = "s"
         dg["energy_j"].attrs["unit"] = "J"
+        _write_peaks(dg, sweep, name)
+
+
+def _write_peaks(dg, points, name: str) -> None:
+    """The optional peak and standstill powers of one data set (LIBRARY_FORMAT.md)."""
+    for key, values in (
+        ("peak_power_w", points.peak_powers_w),
+        ("standstill_power_w", points.standstill_powers_w),
+    ):
+        if name in values:
+            dg.create_dataset(key, data=np.asarray(values[name], dtype=float))
+            dg[key].attrs["unit"] = "W"
+
+
+def _read_optional(g, names: list[str], key: str) -> dict[str, np.ndarray]:
+    # absent in libraries written before peaks were recorded: the sweep then has none
+    return {n: np.asarray(g[n][key][()], dtype=float) for n in names if key in g[n]}
 
 
 def _read_sweep(g) -> Sweep:
@@ -467,6 +487,8 @@ def _read_sweep(g) -> Sweep:
         status=str(g.attrs["status"]),
         message=str(g.attrs["message"]),
         seed=int(g.attrs["seed"]),
+        peak_powers_w=_read_optional(g, names, "peak_power_w"),
+        standstill_powers_w=_read_optional(g, names, "standstill_power_w"),
     )
 
 
@@ -488,6 +510,7 @@ def _write_envelope(g, envelope: Envelope) -> None:
         dg.create_dataset("energy_j", data=envelope.energies_j[name])
         dg["duration_s"].attrs["unit"] = "s"
         dg["energy_j"].attrs["unit"] = "J"
+        _write_peaks(dg, envelope, name)
 
 
 def _read_envelope(g) -> Envelope:

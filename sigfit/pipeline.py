@@ -186,9 +186,20 @@ class PipelineEvaluator:
             )
         except RobotsError as e:
             raise SweepError(f"{planned.parameter} = {planned.value:.6g}: energy chain: {e}") from e
-        return {
-            name: PointEnergy(
-                float(rec.datasets[name].duration_s), float(rec.datasets[name].energy_j)
-            )
-            for name in self.datasets
-        }
+        return {name: _point_energy(rec, name) for name in self.datasets}
+
+
+def _point_energy(rec, name: str) -> PointEnergy:
+    """One data set of a run as a sweep point: energy, peak and standstill power from the
+    trace that data set's energy is counted on (``RunRecord.dataset_power_w``)."""
+    result = rec.datasets[name]
+    trace = rec.dataset_power_w(name)
+    standstill = float("nan")
+    if trace is not None and trace[1].size:
+        standstill = float(max(trace[1][0], trace[1][-1], 0.0))
+    return PointEnergy(
+        float(result.duration_s),
+        float(result.energy_j),
+        float(result.peak_power_w),
+        standstill,
+    )

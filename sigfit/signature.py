@@ -16,6 +16,7 @@ from sigfit.envelope import ENVELOPE, Envelope
 from sigfit.errors import RangeError, SigfitError
 from sigfit.fit import QualityBar, exp2_denergy_dd, exp2_energy_j, fit_exp2
 from sigfit.operation import PARAMETER_UNITS
+from sigfit.peak import PeakPower, fit_peak
 from sigfit.sweep import Sweep
 
 # Durations within this relative distance of the range's ends count as inside (float noise of
@@ -194,6 +195,21 @@ class Signature:
     def in_range(self, duration_s: float) -> bool:
         tol = _RANGE_TOLERANCE * self.d_max_s
         return self.d_min_s - tol <= duration_s <= self.d_max_s + tol
+
+    @functools.cached_property
+    def peak_power(self) -> PeakPower | None:
+        """p̂(d), the peak power against duration (:mod:`sigfit.peak`), fitted on the same
+        sweep points and data set as g; None when the sweep recorded no peaks (a library
+        made before peaks were recorded: re-run ``esig signatures``)."""
+        peaks = self.sweep.peak_powers_w.get(self.dataset)
+        if peaks is None:
+            return None
+        standstill = self.sweep.standstill_powers_w.get(self.dataset)
+        return fit_peak(
+            self.sweep.durations_s[self.dataset],
+            peaks,
+            0.0 if standstill is None else float(np.max(standstill)),
+        )
 
     # -- inversion -----------------------------------------------------------------------
 

@@ -47,6 +47,10 @@ class Sweep:
         planned_durations_s: planned duration at each setting [s]. Shape (n,).
         durations_s: per data set, the duration the energy chain reports [s]. Shape (n,) each.
         energies_j: per data set, the energy [J]. Shape (n,) each.
+        peak_powers_w: per data set, the peak power of the same run [W]. Shape (n,) each;
+            empty for a sweep made before peaks were recorded (or by an evaluator without).
+        standstill_powers_w: per data set, the power at the run's ends, where the robot stands
+            at its stop points [W]. Shape (n,) each; empty as ``peak_powers_w``.
         status: ``"ok"``, or ``"insensitive"`` when the parameter barely changes the duration
             (then the arrays hold the plan-only scan and the energies are empty).
         message: what happened, with figures.
@@ -62,13 +66,15 @@ class Sweep:
     status: str = "ok"
     message: str = ""
     seed: int = 0
+    peak_powers_w: dict[str, np.ndarray] = field(default_factory=dict)
+    standstill_powers_w: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         # Own read-only float copies: freezing must not touch the caller's arrays.
         as_array = lambda a: np.array(a, dtype=float)  # noqa: E731
         object.__setattr__(self, "parameter_values", as_array(self.parameter_values))
         object.__setattr__(self, "planned_durations_s", as_array(self.planned_durations_s))
-        for name in ("durations_s", "energies_j"):
+        for name in ("durations_s", "energies_j", "peak_powers_w", "standstill_powers_w"):
             object.__setattr__(self, name, {k: as_array(v) for k, v in getattr(self, name).items()})
         if self.parameter not in PARAMETER_UNITS:
             raise SweepError(
@@ -82,6 +88,8 @@ class Sweep:
             self.planned_durations_s,
             *self.durations_s.values(),
             *self.energies_j.values(),
+            *self.peak_powers_w.values(),
+            *self.standstill_powers_w.values(),
         ]
         for a in arrays:
             if np.asarray(a).shape != n:
@@ -94,6 +102,13 @@ class Sweep:
                 f"sweep {self.operation_id}/{self.parameter}: data sets "
                 f"{sorted(self.durations_s)} vs {sorted(self.energies_j)}"
             )
+        for name in ("peak_powers_w", "standstill_powers_w"):
+            extra = set(getattr(self, name)) - set(self.energies_j)
+            if extra:
+                raise SweepError(
+                    f"sweep {self.operation_id}/{self.parameter}: {name} of data sets "
+                    f"{sorted(extra)} without energies"
+                )
         for a in arrays:
             a.setflags(write=False)
 
@@ -121,6 +136,12 @@ class Sweep:
             "status": self.status,
             "message": self.message,
             "seed": int(self.seed),
+            "peak_powers_w": {
+                k: [float(v) for v in a] for k, a in sorted(self.peak_powers_w.items())
+            },
+            "standstill_powers_w": {
+                k: [float(v) for v in a] for k, a in sorted(self.standstill_powers_w.items())
+            },
         }
 
     @classmethod
@@ -136,6 +157,9 @@ class Sweep:
             status=data["status"],
             message=data["message"],
             seed=int(data["seed"]),
+            # absent in journals and tables written before peaks were recorded
+            peak_powers_w={k: arr(v) for k, v in data.get("peak_powers_w", {}).items()},
+            standstill_powers_w={k: arr(v) for k, v in data.get("standstill_powers_w", {}).items()},
         )
 
 
@@ -272,6 +296,8 @@ def sweep_operation(
     planned: dict[float, PlannedPoint] = {}
     durations: dict[str, list[float]] = {}
     energies: dict[str, list[float]] = {}
+    peaks: dict[str, list[float]] = {}
+    standstills: dict[str, list[float]] = {}
     done: list[float] = []
     for k, p in enumerate(values):
         point = planned[p] = evaluator.plan(operation, context, parameter, p)
@@ -284,6 +310,8 @@ def sweep_operation(
         for name, r in result.items():
             durations.setdefault(name, []).append(r.duration_s)
             energies.setdefault(name, []).append(r.energy_j)
+            peaks.setdefault(name, []).append(r.peak_power_w)
+            standstills.setdefault(name, []).append(r.standstill_power_w)
         done.append(p)
         e = energies.get(stop_dataset)
         if stop_rise is not None and e is not None and len(e) >= _MIN_POINTS_BEFORE_STOP:
@@ -302,4 +330,9 @@ def sweep_operation(
         status="ok",
         message=msg,
         seed=seed,
+        # an evaluator without peaks (NaN) leaves them out rather than store NaNs
+        peak_powers_w={k: np.array(v) for k, v in peaks.items() if np.all(np.isfinite(v))},
+        standstill_powers_w={
+            k: np.array(v) for k, v in standstills.items() if np.all(np.isfinite(v))
+        },
     )

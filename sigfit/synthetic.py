@@ -10,6 +10,10 @@ physics. Its behaviour is chosen to have the features that matter for signatures
   limit" that makes the fastest settings flat, as on a real robot);
 - energy of a move of duration T: c_kin·L²/T + c_ori·θ²/T + c_acc·L·a/a_max + P_hold·T, convex
   in T with a minimum (friction and copper losses fall as 1/T, holding power grows with T);
+- peak power of a move of duration T: P_hold + k_peak·(c_kin·L² + c_ori·θ²)/T², the largest
+  over the operation's moves (the inertial power of a time-scaled profile, ∝ 1/T², on the
+  holding floor), and standstill power P_hold; the same in every data set except ``measured``,
+  which adds the idle power;
 - data sets: ``simulated`` is that energy; ``torque_based`` = 1.06 × it + 0.3 % seeded noise;
   ``measured`` = torque_based + idle power × T + 0.5 % seeded noise.
 
@@ -83,7 +87,8 @@ class SyntheticEvaluator:
         c_kin_js_m2: speed-loss coefficient [J·s/m²].
         c_ori_js_rad2: reorientation-loss coefficient [J·s/rad²].
         c_acc_j_m: acceleration-loss coefficient [J/m].
-        hold_power_w: power while moving that does not depend on speed [W].
+        hold_power_w: power while moving that does not depend on speed, and at standstill [W].
+        k_peak: peak over the move's mean speed-loss power [-].
         idle_power_w: cabinet standstill power seen only by ``measured`` [W].
         min_move_time_s: shortest move [s].
         datasets: data sets produced.
@@ -102,6 +107,7 @@ class SyntheticEvaluator:
     c_ori_js_rad2: float = 80.0
     c_acc_j_m: float = 150.0
     hold_power_w: float = 300.0
+    k_peak: float = 3.0
     idle_power_w: float = 450.0
     min_move_time_s: float = 0.05
     datasets: tuple[str, ...] = ("simulated", "torque_based", "measured")
@@ -160,7 +166,13 @@ class SyntheticEvaluator:
             + self.c_acc_j_m * distance * acc
             + self.hold_power_w * time_s
         )
-        return (pos, ori), time_s, energy
+        peak = (
+            self.hold_power_w
+            + self.k_peak
+            * (self.c_kin_js_m2 * distance**2 + self.c_ori_js_rad2 * angle**2)
+            / time_s**2
+        )
+        return (pos, ori), time_s, energy, peak
 
     scan_resolution_s = 0.0  # closed form: the scan is exact
 
@@ -173,22 +185,27 @@ class SyntheticEvaluator:
         self, operation: Operation, context: object, parameter: str, value: float
     ) -> PlannedPoint:
         instructions, settings = operation.with_parameter(parameter, value)
-        pose, total_t, total_e = context, 0.0, 0.0
+        pose, total_t, total_e, peak = context, 0.0, 0.0, self.hold_power_w
         for ins in instructions:
             if isinstance(ins, MoveInstruction):
-                pose, t, e = self._move_terms(pose, ins, settings)
+                pose, t, e, p = self._move_terms(pose, ins, settings)
                 total_t += t
                 total_e += e
+                peak = max(peak, p)
             elif isinstance(ins, AccSet):
                 settings = settings.after(ins)
-        return PlannedPoint(parameter, float(value), total_t, (total_t, total_e))
+        return PlannedPoint(parameter, float(value), total_t, (total_t, total_e, peak))
 
     def run(self, planned: PlannedPoint, seed: int) -> dict[str, PointEnergy]:
-        time_s, energy = planned.handle
+        time_s, energy, peak = planned.handle
         if self.point_delay_s > 0.0:
             time.sleep(self.point_delay_s)
         noise = np.random.default_rng(seed).standard_normal(2)
         torque = 1.06 * energy * (1.0 + 0.003 * noise[0])
         measured = (torque + self.idle_power_w * time_s) * (1.0 + 0.005 * noise[1])
         values = {"simulated": energy, "torque_based": torque, "measured": measured}
-        return {k: PointEnergy(time_s, float(values[k])) for k in self.datasets}
+        idle = {"simulated": 0.0, "torque_based": 0.0, "measured": self.idle_power_w}
+        return {
+            k: PointEnergy(time_s, float(values[k]), peak + idle[k], self.hold_power_w + idle[k])
+            for k in self.datasets
+        }

@@ -14,6 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from robots.provenance import atomic_output, provenance
+from sigfit.errors import SigfitError
+from sigfit.peak import PeakPower
 from stations.errors import StationFileError, StationsError, field_name
 from stations.formats.json_file import read_json
 from stations.model.energy import (
@@ -44,6 +46,7 @@ OPTIONAL_OPERATION_FIELDS = (
     "zones",
     "stochastic",
     "mode_powers_w",
+    "peak_power",
     "description",
 )
 SIGNATURE_FIELDS = {
@@ -184,6 +187,7 @@ def _operation_from_dict(raw: Any) -> Operation:
             )
     signature = _optional_object(raw, "signature", _signature_from_dict)
     stochastic = _optional_object(raw, "stochastic", stochastic_from_dict)
+    peak = _optional_object(raw, "peak_power", _peak_from_dict)
     zones = raw.get("zones", [])
     if not isinstance(zones, list):
         raise StationsError(f"zones: {_short(zones)} is not a list")
@@ -200,7 +204,17 @@ def _operation_from_dict(raw: Any) -> Operation:
         zones=tuple(zones),
         stochastic=stochastic,
         mode_powers_w=None if mode_powers is None else tuple(mode_powers.items()),
+        peak_power=peak,
     )
+
+
+def _peak_from_dict(raw: Any) -> PeakPower:
+    if not isinstance(raw, Mapping):
+        raise StationsError(f"coefficients_w: {_short(raw)} is not an object")
+    try:
+        return PeakPower.from_dict(raw)
+    except SigfitError as e:
+        raise StationsError(str(e).removeprefix("peak power: ")) from None
 
 
 def _signature_from_dict(raw: Any) -> Signature:
@@ -248,6 +262,8 @@ def station_to_dict(station: Station) -> dict[str, Any]:
             d["stochastic"] = op.stochastic.to_dict()
         if op.mode_powers_w is not None:
             d["mode_powers_w"] = dict(op.mode_powers_w)
+        if op.peak_power is not None:
+            d["peak_power"] = op.peak_power.to_dict()
         ops.append(d)
     out: dict[str, Any] = {
         "name": station.name,

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from sigfit.peak import PeakPower
 from stations.errors import StationsError
 from stations.model.energy import Signature, as_signature
 from stations.model.graph import CycleFound, reachability, successor_lists, topological_order
@@ -70,6 +71,9 @@ class Operation:
             power-saving mode of its robot where it differs from the mode's own (CTU-IIG's
             location-dependent power). Given, or for a wait, the operation has a *static
             energy* p_mode·d and its duration may range over [d_min_s, d_max_s].
+        peak_power: peak DC power p̂_i(d) and standstill power of a move
+            (:class:`sigfit.peak.PeakPower`, from the signature's sweep), for a peak cap;
+            None: none known.
     """
 
     id: str
@@ -81,6 +85,7 @@ class Operation:
     zones: tuple[str, ...] = ()
     stochastic: Distribution | None = None
     mode_powers_w: tuple[tuple[str, float], ...] | None = None
+    peak_power: PeakPower | None = None
 
     def __post_init__(self) -> None:
         _name("id", self.id)
@@ -107,6 +112,8 @@ class Operation:
                 f"d_max_s: {self.d_max_s} s given without a signature (an operation without "
                 f"a signature has the fixed duration d_min_s = {d_min} s)"
             )
+        if self.peak_power is not None and not isinstance(self.peak_power, PeakPower):
+            raise StationsError(f"peak_power: {self.peak_power!r} is not a PeakPower")
         if isinstance(self.zones, str) or not isinstance(self.zones, Sequence):
             raise StationsError(f"zones: {self.zones!r} is not a list of zone names")
         zones = tuple(_name(f"zones[{k}]", z) for k, z in enumerate(self.zones))
@@ -586,11 +593,13 @@ class Station:
         return dataclasses.replace(self, deadline_s=deadline_s)
 
     def with_signatures(self, signatures: Mapping[str, Any]) -> Station:
-        """A copy in which operations take signatures (e.g. from a sigfit library) by id."""
+        """A copy in which operations take signatures (e.g. from a sigfit library) by id, and
+        with a fitted sigfit signature its peak power p̂(d) (None when its sweep has none)."""
         ops = list(self.operations)
         for op_id, sig in signatures.items():
             k = self.index(op_id)
-            ops[k] = dataclasses.replace(ops[k], signature=as_signature(sig))
+            peak = getattr(sig, "peak_power", ops[k].peak_power)
+            ops[k] = dataclasses.replace(ops[k], signature=as_signature(sig), peak_power=peak)
         return dataclasses.replace(self, operations=tuple(ops))
 
 

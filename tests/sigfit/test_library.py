@@ -39,6 +39,12 @@ def _same_numbers(a, b) -> None:
         for name in sa.sweep.datasets:
             assert np.array_equal(sa.sweep.energies_j[name], sb.sweep.energies_j[name])
             assert np.array_equal(sa.sweep.durations_s[name], sb.sweep.durations_s[name])
+            assert np.array_equal(sa.sweep.peak_powers_w[name], sb.sweep.peak_powers_w[name])
+            assert np.array_equal(
+                sa.sweep.standstill_powers_w[name], sb.sweep.standstill_powers_w[name]
+            )
+        # p̂ is refitted on reading from the same points: the same coefficients, bit for bit
+        assert sa.peak_power is not None and sa.peak_power == sb.peak_power
         assert np.array_equal(sa.sweep.parameter_values, sb.sweep.parameter_values)
         d = np.linspace(sa.d_min_s, sa.d_max_s, 7)
         assert np.array_equal(sa.energy_j(d), sb.energy_j(d))

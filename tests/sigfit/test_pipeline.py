@@ -46,6 +46,17 @@ def test_sweep_point_is_the_energy_chain_on_the_planned_slice(pipeline):
             rec.datasets["simulated"].energy_j, rel=1e-12
         )
         assert sweep.planned_durations_s[0] == pytest.approx(traj.duration_s, rel=1e-12)
+        # the peak comes from the same run as the energy
+        assert sweep.peak_powers_w["simulated"][0] == pytest.approx(
+            rec.datasets["simulated"].peak_power_w, rel=1e-12
+        )
+    # The standstill power at the ends is below the peak of every point (the robot moves
+    # in between), and the peak fit bounds every sampled peak (sigfit/peak.py).
+    peaks = sweep.peak_powers_w["simulated"]
+    assert np.all(sweep.standstill_powers_w["simulated"] < peaks)
+    sig = Signature.from_sweep(sweep, ev.robot_name)
+    assert sig.peak_power is not None
+    assert np.all(sig.peak_power.power_w(sweep.durations_s["simulated"]) >= peaks * (1 - 1e-12))
     # The operation's planned time in the whole-program plan is the same motion from the same
     # standstill: from its first move's start to the end of its SpotL, which lasts the move
     # plus the 1.4 s weld of plan_program's default.
