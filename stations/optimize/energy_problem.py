@@ -420,8 +420,12 @@ def restore_feasibility(
     durations_s: Mapping[str, float],
     zone_orders: Mapping[str, Sequence[str]],
     deadline_s: float,
+    extra_arcs: Sequence[tuple[int, int]] = (),
 ) -> tuple[dict[str, float], dict[str, float]]:
     """Make a solver's schedule exactly feasible: earliest starts, deadline met to rounding.
+
+    ``extra_arcs`` (u, v), S_v ≥ C_u, are kept beside the station's arcs (a peak cap's
+    separations of operations in time, :mod:`stations.optimize.peak`).
 
     IPOPT meets constraints only to its tolerance (~1e-8 of T). Starts are recomputed as
     earliest starts, so every precedence and zone order holds exactly. Paths still longer than
@@ -432,7 +436,7 @@ def restore_feasibility(
     the energy of a feasible schedule, an honest upper bound on the optimum.
     """
     n = len(station.operations)
-    arcs = station.arcs(zone_orders)
+    arcs = station.arcs(zone_orders, extra=extra_arcs)
     order = topological_order(n, arcs)
     preds = predecessor_lists(n, arcs)
     succs = successor_lists(n, arcs)

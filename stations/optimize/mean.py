@@ -82,25 +82,27 @@ def build_mean(
     problem = build_energy_problem(station, deadline, None, dict(start))
     problem.opti.solver(
         "bonmin",
-        {
-            "discrete": _discrete_mask(problem),
-            "print_time": False,
-        },
-        {
-            "algorithm": "B-BB",
-            "allowable_fraction_gap": relative_gap,
-            "allowable_gap": 1e-12,
-            "time_limit": float(time_limit_s),
-            # IPOPT at every node: tight enough that the schedule meets the evaluator's 1e-6 s.
-            "tol": 1e-9,
-            "constr_viol_tol": 1e-9,
-            "warm_start": "optimum",  # measured 1.5 s vs 2.3 s on the bench station
-            "bb_log_level": 0,
-            "nlp_log_level": 0,
-            "print_level": 0,
-        },
+        {"discrete": _discrete_mask(problem), "print_time": False},
+        bonmin_options(time_limit_s, relative_gap),
     )
     return problem
+
+
+def bonmin_options(time_limit_s: float, relative_gap: float = RELATIVE_GAP) -> dict:
+    """BONMIN's options for a convex MINLP of this package (B-BB, proven to ``relative_gap``)."""
+    return {
+        "algorithm": "B-BB",
+        "allowable_fraction_gap": relative_gap,
+        "allowable_gap": 1e-12,
+        "time_limit": float(time_limit_s),
+        # IPOPT at every node: tight enough that the schedule meets the evaluator's 1e-6 s.
+        "tol": 1e-9,
+        "constr_viol_tol": 1e-9,
+        "warm_start": "optimum",  # measured 1.5 s vs 2.3 s on the bench station
+        "bb_log_level": 0,
+        "nlp_log_level": 0,
+        "print_level": 0,
+    }
 
 
 def _discrete_mask(problem: EnergyProblem) -> list[bool]:

@@ -27,6 +27,7 @@ def pipeline():
     return prog, ops, ev, ev.prepare(prog, ops)
 
 
+@pytest.mark.filterwarnings("ignore::sigfit.signature.SignatureQualityWarning")  # 6 points
 def test_sweep_point_is_the_energy_chain_on_the_planned_slice(pipeline):
     """Point 0 equals planning the slice and running it by hand (independent code path)."""
     from robots.energy.run import run_trajectory
