@@ -82,6 +82,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "schedule with its bound and gap (status limit), for every method",
     )
     parser.add_argument("--gantt", metavar="PNG", help="write a Gantt chart of the result")
+    # Peak power (stations/optimize/peak.py): all robots of the station on one supply.
+    parser.add_argument(
+        "--peak-cap",
+        type=float,
+        metavar="W",
+        help="method mean: keep the modelled summed power of all robots (one supply) at or "
+        "below W, each move at its peak-power signature p-hat(d), each standing robot at its "
+        "standstill power",
+    )
+    parser.add_argument(
+        "--objective",
+        choices=("energy", "peak", "weighted"),
+        default="energy",
+        help="method mean: minimise energy (default; under --peak-cap), the modelled peak, "
+        "or energy + --peak-weight x peak",
+    )
+    parser.add_argument(
+        "--peak-weight",
+        type=float,
+        metavar="J_PER_W",
+        help="--objective weighted: the weight of the peak [J/W]",
+    )
 
 
 def load_input(path: str) -> Station:
@@ -118,7 +140,13 @@ def run(args: argparse.Namespace) -> int:
         if not (math.isfinite(args.time_limit) and args.time_limit > 0):
             raise CommandLineError(f"--time-limit: {args.time_limit} s is not a positive number")
         options["time_limit_s"] = args.time_limit
-    result = optimize(station, args.method, deadline_s=args.deadline, **options)
+    peak = args.peak_cap is not None or args.objective != "energy"
+    if peak:
+        result = _solve_peak(station, args, options)
+    else:
+        if args.peak_weight is not None:
+            raise CommandLineError("--peak-weight: only with --objective weighted")
+        result = optimize(station, args.method, deadline_s=args.deadline, **options)
     check = result.check()
     if args.gantt:
         from stations.plots.gantt import plot_gantt  # matplotlib only when asked for
@@ -137,6 +165,8 @@ def run(args: argparse.Namespace) -> int:
                 out[key] = result.details[key]
         if chance_ok is not None:
             out["check"]["meets_gamma"] = chance_ok
+        if peak:
+            out.update(_peak_json(result))
         print(json.dumps(finite_json(out), indent=2, allow_nan=False, default=_json_default))
     else:
         print(format_result(result))
@@ -150,6 +180,14 @@ def run(args: argparse.Namespace) -> int:
                 f"chance constraint: Monte Carlo P = {result.details['mc_probability']:.4f} "
                 f"[{lo:.4f}, {hi:.4f}] {'meets' if chance_ok else 'misses'} gamma = "
                 f"{result.details['gamma']:g}"
+            )
+        if peak:
+            cap = result.details["peak_cap_w"]
+            print(
+                f"peak: modelled {result.details['peak_bound_w']:.6g} W"
+                + (f" <= cap {cap:.6g} W" if cap is not None else "")
+                + f" (structure {result.details['peak_structure']}; a station file has no "
+                "robot code to re-run, esig demo re-simulates)"
             )
         if args.gantt:
             print(f"gantt: {args.gantt}")
@@ -170,6 +208,42 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     return 0
+
+
+def _solve_peak(station: Station, args: argparse.Namespace, options: dict) -> OptimizationResult:
+    from stations.optimize.peak import solve_peak
+
+    if args.method != "mean":
+        raise CommandLineError(
+            f"--peak-cap/--objective: method {args.method} has no peak model (use --method mean)"
+        )
+    if args.peak_cap is not None and not (math.isfinite(args.peak_cap) and args.peak_cap > 0):
+        raise CommandLineError(f"--peak-cap: {args.peak_cap} W is not a positive number")
+    if (args.objective == "weighted") != (args.peak_weight is not None):
+        raise CommandLineError("--peak-weight: needed with --objective weighted, and only there")
+    if args.objective == "energy" and args.peak_cap is None:
+        raise CommandLineError("--objective energy with a peak model needs --peak-cap")
+    return solve_peak(
+        station,
+        args.deadline,
+        cap_w=args.peak_cap,
+        objective=args.objective,
+        weight_j_per_w=args.peak_weight,
+        time_limit_s=options.get("time_limit_s"),
+    )
+
+
+def _peak_json(result: OptimizationResult) -> dict:
+    """The peak keys of ``--json``: the cap asked for and the schedule's peak, evaluated again
+    from the schedule (:func:`stations.optimize.peak.modelled_peak_w`)."""
+    return {
+        "peak_cap_w": result.details["peak_cap_w"],
+        "peak_power_w": result.details["peak_bound_w"],
+        "peak_power_source": "model: p-hat of each running move + standstill of the others "
+        "(a station file has no robot code to re-run; esig demo re-simulates its cap)",
+        "peak_objective": result.details["peak_objective"],
+        "peak_structure": result.details["peak_structure"],
+    }
 
 
 def finite_json(value: object) -> object:

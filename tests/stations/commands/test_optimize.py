@@ -110,3 +110,21 @@ def test_a_chance_constrained_result_exits_0_when_its_monte_carlo_meets_gamma(ca
     assert main(argv) == 0
     captured = capsys.readouterr()
     assert "meets gamma = 0.3" in captured.out and captured.err == ""
+
+
+def test_peak_cap_json_and_infeasible_cap(tmp_path, capsys) -> None:
+    from tests.stations.optimize.test_peak import two_robot_station
+
+    path = save_station(two_robot_station(), tmp_path / "two.json")
+    assert main(["optimize", str(path), "--peak-cap", "2500", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["peak_cap_w"] == 2500.0
+    assert data["peak_power_w"] <= 2500.0 and data["check"]["ok"]
+    # apart in time (tests/stations/optimize/test_peak.py): one starts when the other ends
+    s, d = data["starts_s"], data["durations_s"]
+    assert max(s.values()) >= min(s[k] + d[k] for k in s) - 1e-9
+    assert main(["optimize", str(path), "--peak-cap", "1500"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "peak cap 1500 W" in err[0] and "1881.2" in err[0]
+    assert main(["optimize", str(path), "--objective", "weighted"]) == 2
+    assert "--peak-weight" in capsys.readouterr().err
