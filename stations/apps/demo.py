@@ -53,6 +53,7 @@ from sigfit.batch import run_batch
 from sigfit.operation import operations as sigfit_operations
 from sigfit.pipeline import PipelineEvaluator
 from stations.apps.demo_modes import mode_savings, physics_modes
+from stations.apps.demo_peak import peak_cap_phase
 from stations.apps.demo_report import DatasetFigures, DemoReport, InterlockCheck, build_report
 from stations.errors import CommandLineError, StationsError
 from stations.model.schedule import ScheduleEvaluation, evaluate_schedule
@@ -524,6 +525,14 @@ def _run_cycles(
     return runs
 
 
+def _run_capped(ctx, pmap, rs: RapidStation, capped, signatures, cycle_s) -> list[RunSummary]:
+    """A peak-capped optimum as robot code, run over one cycle (:mod:`stations.apps.demo_peak`)."""
+    written, _, schedule, _ = _write_programs(ctx, pmap, rs.station, capped, signatures)
+    return list(
+        _run_cycles(ctx, pmap, rs, {"capped": (written, schedule)}, cycle_s)["capped"].values()
+    )
+
+
 def _duration_checks(
     ctx: _Context, runs: Mapping[str, RunSummary], result: OptimizationResult
 ) -> list[DurationCheck]:
@@ -605,10 +614,18 @@ def run_demo(settings: DemoSettings, progress: Callable[[str], None] = print) ->
             {"before": (originals, before), "after": (written, after_eval)},
             deadline,
         )
+        timings["runs_s"] = time.perf_counter() - t1
+        peak_cap = peak_cap_phase(
+            station,
+            deadline,
+            result,
+            list(runs["before"].values()),
+            lambda capped: _run_capped(ctx, pmap, rs, capped, signatures, deadline),
+            progress,
+        )
     finally:
         if pool is not None:
             pool.shutdown()
-    timings["runs_s"] = time.perf_counter() - t1
     checks = _duration_checks(ctx, runs["after"], result)
     _save_modules(written)
     savings = mode_savings(  # the waits of the optimised cycle in the cheapest fitting mode
@@ -628,6 +645,7 @@ def run_demo(settings: DemoSettings, progress: Callable[[str], None] = print) ->
         result,
         InterlockCheck.of(after_fcfs, result),
         power_modes=savings,
+        peak_cap=peak_cap,
         timings_s=timings,
         provenance=provenance(
             model_hash=next(iter(ctx.models.values())).model_hash,

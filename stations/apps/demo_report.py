@@ -25,6 +25,7 @@ from stations.rapid_io.retime import DurationCheck, RetimedOperation
 
 if TYPE_CHECKING:
     from stations.apps.demo import RunSummary
+    from stations.apps.demo_peak import PeakCapReport
     from stations.model.schedule import ScheduleEvaluation
     from stations.optimize.result import OptimizationResult
     from stations.rapid_io.build import RapidStation
@@ -141,6 +142,8 @@ class DemoReport:
         plots: the PNGs written (not in report.json, which is written before them).
         power_modes: the optimised cycle's waits in the cheapest fitting standstill mode
             (:mod:`stations.apps.demo_modes`), or None.
+        peak_cap: what a cap at 80 % of the unoptimised peak costs
+            (:mod:`stations.apps.demo_peak`), or None.
     """
 
     deadline_s: float
@@ -155,6 +158,7 @@ class DemoReport:
     provenance: Mapping[str, Any] = field(default_factory=dict)
     plots: tuple[str, ...] = ()
     power_modes: ModeSavings | None = None
+    peak_cap: PeakCapReport | None = None
 
     @property
     def most_slack_robot(self) -> str:
@@ -202,10 +206,11 @@ class DemoReport:
             "timings_s": dict(self.timings_s),
             "provenance": dict(self.provenance),
             "power_modes": None if self.power_modes is None else self.power_modes.to_json_dict(),
+            "peak_cap": None if self.peak_cap is None else self.peak_cap.to_json_dict(),
         }
 
 
-def _station_peak(summaries: Sequence[RunSummary], dataset: str) -> float | None:
+def station_peak_w(summaries: Sequence[RunSummary], dataset: str) -> float | None:
     """Peak of the summed power of all robots over the cycle [W] (state definition), on the
     common 1 kHz grid (each robot's trace interpolated there)."""
     if any(dataset not in r.power for r in summaries):
@@ -224,7 +229,7 @@ def _station_phase(
         idle = [r.energy_minus_idle_j for r in rows]
         datasets[name] = DatasetFigures(
             energy_j=sum(r.energy_j for r in rows),
-            peak_power_w=_station_peak(recs, name),
+            peak_power_w=station_peak_w(recs, name),
             mean_abs_jerk_m_s3=float(np.mean([r.mean_abs_jerk_m_s3 for r in rows])),
             energy_minus_idle_j=sum(idle) if all(e is not None for e in idle) else None,
         )
@@ -245,6 +250,7 @@ def build_report(
     timings_s: Mapping[str, float],
     provenance: Mapping[str, Any],
     power_modes: ModeSavings | None = None,
+    peak_cap: PeakCapReport | None = None,
 ) -> DemoReport:
     """The report of a finished demo.
 
@@ -288,6 +294,7 @@ def build_report(
         timings_s=dict(timings_s),
         provenance=dict(provenance),
         power_modes=power_modes,
+        peak_cap=peak_cap,
     )
 
 
@@ -385,6 +392,8 @@ def format_report(report: DemoReport) -> str:
         )
     if report.power_modes is not None:
         lines += format_mode_savings(report.power_modes, sa.datasets["measured"].energy_j)
+    if report.peak_cap is not None:
+        lines += report.peak_cap.format_lines()
     return "\n".join(lines)
 
 
@@ -399,4 +408,5 @@ __all__ = [
     "StationPhase",
     "build_report",
     "format_report",
+    "station_peak_w",
 ]

@@ -209,8 +209,12 @@ def build_peak(
     weight_j_per_w: float | None = None,
     structure: str = "auto",
     time_limit_s: float | None = None,
+    reference: OptimizationResult | None = None,
 ) -> PeakProblem:
     """Stage 1: the capped problem (module docstring), with the solver attached.
+
+    ``reference``: the uncapped ``mean`` optimum at this deadline, when the caller has it
+    (structure ``fixed`` takes its overlap structure; solved here otherwise).
 
     Raises:
         StationsError: a bad objective, structure, cap or weight, or moves without p̂;
@@ -248,7 +252,8 @@ def build_peak(
     if structure == "exact":
         energy = build_energy_problem(station, deadline, None, dict(fastest.starts_s))
     else:
-        reference = solve_mean(station, deadline, time_limit_s=time_limit_s, fastest=fastest)
+        if reference is None:
+            reference = solve_mean(station, deadline, time_limit_s=time_limit_s, fastest=fastest)
         pairs, separations = _reference_structure(station, candidates, reference)
         energy = build_energy_problem(
             station, deadline, reference.zone_orders, dict(reference.starts_s)
@@ -416,6 +421,7 @@ def solve_peak(
                 objective="peak",
                 structure=problem.structure,
                 time_limit_s=options.get("time_limit_s"),
+                reference=problem.reference,
             )
         )
         raise InfeasibleError(

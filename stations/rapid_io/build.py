@@ -134,8 +134,11 @@ def build_station(
                 if sig is not None and d_min < float(sig.d_min_s):
                     # The optimiser may not ask for a duration the signature cannot give.
                     d_min = float(sig.d_min_s)
+                peak = getattr(sig, "peak_power", None)  # p̂(d) of a sigfit signature
                 operations.append(
-                    Operation(op_id, r.robot, "move", d_min, signature=sig, zones=zones)
+                    Operation(
+                        op_id, r.robot, "move", d_min, signature=sig, zones=zones, peak_power=peak
+                    )
                 )
             else:
                 op_id = process_operation_id(r.program.module_name, op.position)

@@ -141,6 +141,7 @@ def _check_demo_output(report, out, robots):
     ]
     text = format_report(report)
     assert "Table 4.1" in text
+    _check_peak_cap(saved, text)
     # every station row names its data set, measured both with and without the idle use
     for label in (*STATION_ROW_LABELS.values(), MEASURED_MINUS_IDLE_LABEL):
         assert f"{label} energy (kJ)" in text, label
@@ -153,6 +154,25 @@ def _check_demo_output(report, out, robots):
     tb = [st[p]["datasets"]["torque_based"]["energy_j"] for p in ("before", "after")]
     change = 100.0 * (tb[1] - tb[0]) / tb[0]
     assert f"station energy change, torque-based (DC): {change:.1f} % (thesis -12 %" in text
+
+
+def _check_peak_cap(saved, text):
+    """The cap at 80 % of the unoptimised summed simulated peak (stations/apps/demo_peak.py)."""
+    cap = saved["peak_cap"]
+    before_peak = saved["station"]["before"]["datasets"]["simulated"]["peak_power_w"]
+    assert cap["unoptimised_peak_w"] == before_peak  # the same number, from the same runs
+    assert cap["peak_cap_w"] == pytest.approx(0.8 * before_peak, rel=1e-15)
+    assert "peak cap at 80 % of the unoptimised peak" in text
+    if cap["status"] == "infeasible":
+        assert "smallest achievable bound" in cap["message"]
+        return
+    # the capped problem is the uncapped one with more constraints: never cheaper (BONMIN's
+    # relative gap 1e-6 on the uncapped optimum)
+    assert cap["energy_j"] >= cap["uncapped_energy_j"] * (1 - 1e-6)
+    assert cap["modelled_peak_w"] <= cap["peak_cap_w"]
+    # the written programs re-simulated: the peak of the summed simulated traces
+    assert cap["peak_power_w"] is not None
+    assert cap["peak_power_w"] <= cap["peak_cap_w"]
 
 
 def test_one_robot_demo_end_to_end(tmp_path):

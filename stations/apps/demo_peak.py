@@ -1,0 +1,154 @@
+"""The demo's peak cap: what keeping the station's summed power at 80 % of its unoptimised peak
+costs in energy, and the capped schedule re-simulated.
+
+No extra sweep: every move's peak-power signature p̂(d) comes from the sweep points the demo
+fitted g on (:mod:`sigfit.peak`), and the unoptimised peak is the peak of the summed
+``simulated`` traces of the unoptimised runs (the same data set as p̂). The capped optimum
+(:func:`stations.optimize.peak.solve_peak`, its overlap structure fixed from the uncapped
+optimum on a station of Station A's size) is written as robot code and run through the energy
+chain like the uncapped one; its re-simulated peak is reported beside the cap. The model's cap
+holds for the modelled power (each running move at its p̂, each standing robot at its
+standstill power); the re-simulated peak is what the robots would draw.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from stations.apps.demo_report import station_peak_w
+from stations.errors import InfeasibleError
+from stations.model.station import Station
+from stations.optimize.peak import solve_peak
+from stations.optimize.result import OptimizationResult
+from stations.rapid_io.retime import RetimeError
+
+if TYPE_CHECKING:
+    from stations.apps.demo import RunSummary
+
+PEAK_CAP_FRACTION = 0.8
+"""The cap as a fraction of the unoptimised station peak (issue 18's question)."""
+
+PEAK_DATASET = "simulated"
+"""The data set of the cap: p̂ is fitted on it (the demo's signatures are ``simulated``)."""
+
+
+@dataclass(frozen=True)
+class PeakCapReport:
+    """The capped optimum against the uncapped one.
+
+    Attributes:
+        unoptimised_peak_w: peak of the summed simulated power, original programs [W].
+        cap_w: the cap, :data:`PEAK_CAP_FRACTION` of it [W].
+        uncapped_energy_j: the uncapped optimum's predicted energy Σ g_i [J].
+        status: ``"ok"`` or ``"infeasible"`` (no schedule meets the cap under the model).
+        energy_j: the capped optimum's predicted energy [J] (None when infeasible).
+        modelled_peak_w: its modelled peak [W] (None when infeasible).
+        resimulated_peak_w: peak of the summed simulated traces of its written programs [W].
+        resimulated_energy_j: their simulated energy, summed [J].
+        structure: the peak formulation's overlap structure (``exact``/``fixed``).
+        message: the solver's line, or why it is infeasible (with the least bound).
+    """
+
+    unoptimised_peak_w: float
+    cap_w: float
+    uncapped_energy_j: float
+    status: str
+    energy_j: float | None = None
+    modelled_peak_w: float | None = None
+    resimulated_peak_w: float | None = None
+    resimulated_energy_j: float | None = None
+    structure: str = ""
+    message: str = ""
+
+    @property
+    def extra_energy_j(self) -> float | None:
+        """What the cap costs in predicted energy [J]."""
+        return None if self.energy_j is None else self.energy_j - self.uncapped_energy_j
+
+    def to_json_dict(self) -> dict:
+        return {
+            "fraction": PEAK_CAP_FRACTION,
+            "dataset": PEAK_DATASET,
+            "unoptimised_peak_w": self.unoptimised_peak_w,
+            "peak_cap_w": self.cap_w,
+            "status": self.status,
+            "uncapped_energy_j": self.uncapped_energy_j,
+            "energy_j": self.energy_j,
+            "extra_energy_j": self.extra_energy_j,
+            "modelled_peak_w": self.modelled_peak_w,
+            "peak_power_w": self.resimulated_peak_w,
+            "resimulated_energy_j": self.resimulated_energy_j,
+            "structure": self.structure,
+            "message": self.message,
+        }
+
+    def format_lines(self) -> list[str]:
+        head = (
+            f"peak cap at {100 * PEAK_CAP_FRACTION:.0f} % of the unoptimised peak "
+            f"({self.unoptimised_peak_w / 1e3:.2f} kW -> {self.cap_w / 1e3:.2f} kW, "
+            f"{PEAK_DATASET}): "
+        )
+        if self.energy_j is None:
+            return [head + f"infeasible under the peak model: {self.message}"]
+        resim = (
+            ""
+            if self.resimulated_peak_w is None
+            else f"; re-simulated peak {self.resimulated_peak_w / 1e3:.2f} kW "
+            f"({'within' if self.resimulated_peak_w <= self.cap_w else 'ABOVE'} the cap)"
+        )
+        return [
+            head + f"costs {self.extra_energy_j:.1f} J predicted "
+            f"({100 * self.extra_energy_j / self.uncapped_energy_j:.1f} % over the uncapped "
+            f"optimum's {self.uncapped_energy_j:.1f} J); modelled peak "
+            f"{self.modelled_peak_w / 1e3:.2f} kW (structure {self.structure}){resim}"
+        ]
+
+
+def peak_cap_phase(
+    station: Station,
+    deadline_s: float,
+    uncapped: OptimizationResult,
+    unoptimised_runs: Sequence[RunSummary],
+    run_capped: Callable[[OptimizationResult], Sequence[RunSummary]],
+    progress: Callable[[str], None] = print,
+) -> PeakCapReport:
+    """Solve the capped optimum and, when feasible, run it.
+
+    Args:
+        uncapped: the demo's ``mean`` optimum (the reference of the overlap structure).
+        unoptimised_runs: every robot's run of its original program over the cycle.
+        run_capped: writes the capped result as robot code and runs every robot over one
+            cycle (the demo's stages 4 and 5).
+    """
+    t0 = time.perf_counter()
+    unoptimised_peak_w = station_peak_w(unoptimised_runs, PEAK_DATASET)
+    cap = PEAK_CAP_FRACTION * unoptimised_peak_w
+    base = PeakCapReport(unoptimised_peak_w, cap, uncapped.objective, "infeasible")
+    try:
+        capped = solve_peak(station, deadline_s, cap_w=cap, reference=uncapped)
+    except InfeasibleError as e:
+        report = dataclasses.replace(base, message=str(e))
+    else:
+        message, peak_w, energy_j = capped.message, None, None
+        try:
+            runs = run_capped(capped)
+            peak_w = station_peak_w(runs, PEAK_DATASET)
+            energy_j = sum(r.datasets[PEAK_DATASET].energy_j for r in runs)
+        except RetimeError as e:  # a duration no setting gives within 2 %: reported, not run
+            message = f"{message}; not re-simulated: {e}"
+        report = dataclasses.replace(
+            base,
+            status="ok",
+            energy_j=capped.energy_j,
+            modelled_peak_w=capped.details["peak_bound_w"],
+            resimulated_peak_w=peak_w,
+            resimulated_energy_j=energy_j,
+            structure=capped.details["peak_structure"],
+            message=message,
+        )
+    progress(f"      {report.format_lines()[0]} ({time.perf_counter() - t0:.0f} s)")
+    return report
