@@ -449,7 +449,8 @@ def solve_peak_problem(problem: PeakProblem, t0: float | None = None) -> Optimiz
         )
     durations, starts = extract_schedule(energy, sol)
     arcs = list(problem.separations)
-    for (i, j), (u, v) in zip(problem.pairs, problem.overlap_binaries, strict=True):
+    exact_pairs = problem.pairs if problem.structure == "exact" else ()
+    for (i, j), (u, v) in zip(exact_pairs, problem.overlap_binaries, strict=True):
         if float(sol.value(u)) > 0.5:
             arcs.append((i, j))
         elif float(sol.value(v)) > 0.5:

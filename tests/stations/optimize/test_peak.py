@@ -106,3 +106,20 @@ def test_station_file_keeps_peak_power():
     raw["operations"][0]["peak_power"]["coefficients_w"] = [1.0, -2.0, 0.0, 0.0]
     with pytest.raises(StationsError, match=r"operations\[0\]\.peak_power\.coefficients_w"):
         station_from_dict(raw)
+
+
+def test_fixed_structure_is_a_sound_restriction():
+    """structure fixed keeps the uncapped optimum's overlaps (here: both moves at once), so
+    under the cap both must slow down together: feasible and below the cap, never cheaper than
+    the exact optimum, and its bound (the uncapped optimum's) is below both."""
+    station = two_robot_station()
+    cap = 2500.0
+    exact = solve_peak(station, cap_w=cap, structure="exact")
+    fixed = solve_peak(station, cap_w=cap, structure="fixed")
+    assert fixed.status == "limit" and fixed.check().ok
+    assert _overlap_s(fixed) > 1.0  # the reference's overlap is kept
+    assert modelled_peak_w(station, fixed.durations_s, fixed.starts_s) <= cap
+    # overlapping, p̂(d_a) + p̂(d_b) ≤ cap binds: 2·(1000 + 2000/d²) = 2500 at d = 2.828 s
+    assert fixed.durations_s["a"] == pytest.approx(np.sqrt(8.0), rel=1e-5)
+    assert fixed.energy_j >= exact.energy_j
+    assert fixed.bound <= exact.energy_j <= fixed.objective
