@@ -133,19 +133,24 @@ def _print_table(library, out) -> None:
 
     print(
         f"{'robot':<10} {'operation':<18} {'param':<6} {'pts':>3} {'d_min/s':>8} {'d_max/s':>8} "
-        f"{'E(d_min)/J':>10} {'E_min/J':>9} {'R2':>7} {'max rel':>7}  psi1 [J], psi2 [1/s], "
+        f"{'E(d_min)/J':>10} {'E_min/J':>9} {'R2':>7} {'max rel':>7} {'P(d_min)/W':>10} "
+        f"{'P R2':>6}  psi1 [J], psi2 [1/s], "
         "psi3 [J], psi4 [1/s]",
         file=out,
     )
     for s in library:
         grid = np.linspace(s.d_min_s, s.d_max_s, 200)
         flag = "" if s.quality == "good" else "  POOR FIT"
+        peak = s.peak_power  # p̂(d), sigfit/peak.py; None in a library made before peaks
+        peak_cols = f"{'-':>10} {'-':>6}"
+        if peak is not None:
+            peak_cols = f"{float(peak.power_w(s.d_min_s)):10.1f} {peak.r2:6.3f}"
+            flag += "" if peak.quality == "good" else "  POOR PEAK FIT"
         print(
             f"{s.robot:<10} {s.operation_id:<18} {s.parameter:<6} {s.sweep.n_points:3d} "
             f"{s.d_min_s:8.3f} {s.d_max_s:8.3f} {float(s.energy_j(s.d_min_s)):10.1f} "
-            f"{float(np.min(s.energy_j(grid))):9.1f} {s.r2:7.4f} {100 * s.max_rel_error:6.2f}%  "
-            + ", ".join(f"{p:.5g}" for p in s.psi)
-            + flag,
+            f"{float(np.min(s.energy_j(grid))):9.1f} {s.r2:7.4f} {100 * s.max_rel_error:6.2f}% "
+            f"{peak_cols}  " + ", ".join(f"{p:.5g}" for p in s.psi) + flag,
             file=out,
         )
     for n in library.notes:
