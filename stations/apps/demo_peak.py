@@ -9,6 +9,11 @@ optimum on a station of Station A's size) is written as robot code and run throu
 chain like the uncapped one; its re-simulated peak is reported beside the cap. The model's cap
 holds for the modelled power (each running move at its p̂, each standing robot at its
 standstill power); the re-simulated peak is what the robots would draw.
+
+When no schedule meets 80 % at the deadline (a critical robot, which cannot slow down, draws
+the peak), the report says so with the smallest achievable modelled bound, and caps there
+instead (that bound × (1 + :data:`LEAST_BOUND_MARGIN`)): what the least reachable cap costs,
+and its re-simulated peak against it.
 """
 
 from __future__ import annotations
@@ -22,7 +27,7 @@ from typing import TYPE_CHECKING
 from stations.apps.demo_report import station_peak_w
 from stations.errors import InfeasibleError
 from stations.model.station import Station
-from stations.optimize.peak import solve_peak
+from stations.optimize.peak import PeakCapInfeasible, solve_peak
 from stations.optimize.result import OptimizationResult
 from stations.rapid_io.retime import RetimeError
 
@@ -31,6 +36,9 @@ if TYPE_CHECKING:
 
 PEAK_CAP_FRACTION = 0.8
 """The cap as a fraction of the unoptimised station peak (issue 18's question)."""
+
+LEAST_BOUND_MARGIN = 1e-4
+"""A cap at the least bound itself would be met only to the solver's tolerance."""
 
 PEAK_DATASET = "simulated"
 """The data set of the cap: p̂ is fitted on it (the demo's signatures are ``simulated``)."""
@@ -45,7 +53,9 @@ class PeakCapReport:
         cap_w: the cap, :data:`PEAK_CAP_FRACTION` of it [W].
         uncapped_energy_j: the uncapped optimum's predicted energy Σ g_i [J].
         status: ``"ok"`` or ``"infeasible"`` (no schedule meets the cap under the model).
-        energy_j: the capped optimum's predicted energy [J] (None when infeasible).
+        least_bound_w: infeasible: the smallest achievable modelled bound [W].
+        applied_cap_w: the cap solved and run: ``cap_w``, or just above ``least_bound_w``.
+        energy_j: the capped optimum's predicted energy at ``applied_cap_w`` [J].
         modelled_peak_w: its modelled peak [W] (None when infeasible).
         resimulated_peak_w: peak of the summed simulated traces of its written programs [W].
         resimulated_energy_j: their simulated energy, summed [J].
@@ -57,6 +67,8 @@ class PeakCapReport:
     cap_w: float
     uncapped_energy_j: float
     status: str
+    least_bound_w: float | None = None
+    applied_cap_w: float | None = None
     energy_j: float | None = None
     modelled_peak_w: float | None = None
     resimulated_peak_w: float | None = None
@@ -76,6 +88,8 @@ class PeakCapReport:
             "unoptimised_peak_w": self.unoptimised_peak_w,
             "peak_cap_w": self.cap_w,
             "status": self.status,
+            "least_bound_w": self.least_bound_w,
+            "applied_cap_w": self.applied_cap_w,
             "uncapped_energy_j": self.uncapped_energy_j,
             "energy_j": self.energy_j,
             "extra_energy_j": self.extra_energy_j,
@@ -87,23 +101,30 @@ class PeakCapReport:
         }
 
     def format_lines(self) -> list[str]:
-        head = (
+        u = self.unoptimised_peak_w
+        line = (
             f"peak cap at {100 * PEAK_CAP_FRACTION:.0f} % of the unoptimised peak "
-            f"({self.unoptimised_peak_w / 1e3:.2f} kW -> {self.cap_w / 1e3:.2f} kW, "
-            f"{PEAK_DATASET}): "
+            f"({u / 1e3:.2f} kW -> {self.cap_w / 1e3:.2f} kW, {PEAK_DATASET}): "
         )
+        if self.least_bound_w is not None:
+            line += (
+                f"infeasible at this deadline (least modelled bound "
+                f"{self.least_bound_w / 1e3:.2f} kW = {100 * self.least_bound_w / u:.0f} %); "
+                f"capped there instead, it "
+            )
         if self.energy_j is None:
-            return [head + f"infeasible under the peak model: {self.message}"]
-        resim = (
-            ""
-            if self.resimulated_peak_w is None
-            else f"; re-simulated peak {self.resimulated_peak_w / 1e3:.2f} kW "
-            f"({'within' if self.resimulated_peak_w <= self.cap_w else 'ABOVE'} the cap)"
-        )
+            return [line + f"could not be solved: {self.message}"]
+        resim = ""
+        if self.resimulated_peak_w is not None:
+            within = self.resimulated_peak_w <= self.applied_cap_w
+            resim = (
+                f"; re-simulated peak {self.resimulated_peak_w / 1e3:.2f} kW "
+                f"({'within' if within else 'ABOVE'} the cap)"
+            )
+        extra = self.extra_energy_j
         return [
-            head + f"costs {self.extra_energy_j:.1f} J predicted "
-            f"({100 * self.extra_energy_j / self.uncapped_energy_j:.1f} % over the uncapped "
-            f"optimum's {self.uncapped_energy_j:.1f} J); modelled peak "
+            line + f"costs {extra:.1f} J predicted ({100 * extra / self.uncapped_energy_j:.1f} % "
+            f"over the uncapped optimum's {self.uncapped_energy_j:.1f} J); modelled peak "
             f"{self.modelled_peak_w / 1e3:.2f} kW (structure {self.structure}){resim}"
         ]
 
@@ -127,28 +148,36 @@ def peak_cap_phase(
     t0 = time.perf_counter()
     unoptimised_peak_w = station_peak_w(unoptimised_runs, PEAK_DATASET)
     cap = PEAK_CAP_FRACTION * unoptimised_peak_w
-    base = PeakCapReport(unoptimised_peak_w, cap, uncapped.objective, "infeasible")
+    report = PeakCapReport(unoptimised_peak_w, cap, uncapped.objective, "ok", applied_cap_w=cap)
     try:
         capped = solve_peak(station, deadline_s, cap_w=cap, reference=uncapped)
-    except InfeasibleError as e:
-        report = dataclasses.replace(base, message=str(e))
-    else:
-        message, peak_w, energy_j = capped.message, None, None
-        try:
-            runs = run_capped(capped)
-            peak_w = station_peak_w(runs, PEAK_DATASET)
-            energy_j = sum(r.datasets[PEAK_DATASET].energy_j for r in runs)
-        except RetimeError as e:  # a duration no setting gives within 2 %: reported, not run
-            message = f"{message}; not re-simulated: {e}"
+    except PeakCapInfeasible as e:
+        least = e.least_bound_w
+        applied = least * (1 + LEAST_BOUND_MARGIN)
         report = dataclasses.replace(
-            base,
-            status="ok",
-            energy_j=capped.energy_j,
-            modelled_peak_w=capped.details["peak_bound_w"],
-            resimulated_peak_w=peak_w,
-            resimulated_energy_j=energy_j,
-            structure=capped.details["peak_structure"],
-            message=message,
+            report, status="infeasible", least_bound_w=least, applied_cap_w=applied
         )
+        try:
+            capped = solve_peak(station, deadline_s, cap_w=applied, reference=uncapped)
+        except InfeasibleError as e2:  # not expected: the least bound is achievable
+            report = dataclasses.replace(report, message=str(e2))
+            progress(f"      {report.format_lines()[0]}")
+            return report
+    message, peak_w, energy_j = capped.message, None, None
+    try:
+        runs = run_capped(capped)
+        peak_w = station_peak_w(runs, PEAK_DATASET)
+        energy_j = sum(r.datasets[PEAK_DATASET].energy_j for r in runs)
+    except RetimeError as e:  # a duration no setting gives within 2 %: reported, not run
+        message = f"{message}; not re-simulated: {e}"
+    report = dataclasses.replace(
+        report,
+        energy_j=capped.energy_j,
+        modelled_peak_w=capped.details["peak_bound_w"],
+        resimulated_peak_w=peak_w,
+        resimulated_energy_j=energy_j,
+        structure=capped.details["peak_structure"],
+        message=message,
+    )
     progress(f"      {report.format_lines()[0]} ({time.perf_counter() - t0:.0f} s)")
     return report

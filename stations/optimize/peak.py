@@ -78,6 +78,16 @@ CAP_MARGIN = 1e-6
 """The solver keeps P ≤ cap·(1 − CAP_MARGIN), so that restoring exact feasibility (durations
 shortened by the solver's 1e-9·t_d tolerance, which raises p̂ by as little) stays below the cap."""
 
+
+class PeakCapInfeasible(InfeasibleError):
+    """A cap below what any schedule can meet under the model; ``least_bound_w`` [W] is the
+    smallest achievable modelled bound (objective ``peak``)."""
+
+    def __init__(self, message: str, least_bound_w: float) -> None:
+        super().__init__(message)
+        self.least_bound_w = least_bound_w
+
+
 _SEPARATED_TOLERANCE_S = 1e-9  # a reference pair this close counts as disjoint (the check's)
 
 
@@ -403,9 +413,9 @@ def solve_peak(
     """The capped optimum (module docstring); ``options`` as :func:`build_peak`.
 
     Raises:
-        InfeasibleError: the cap is below what any schedule can meet under the model (the
-            message gives the smallest achievable bound, from objective ``peak``), or the
-            deadline is below the minimum makespan.
+        PeakCapInfeasible: the cap is below what any schedule can meet under the model (the
+            message gives the smallest achievable bound, from objective ``peak``);
+        InfeasibleError: the deadline is below the minimum makespan.
     """
     t0 = time.perf_counter()
     problem = build_peak(station, deadline_s, **options)
@@ -424,10 +434,11 @@ def solve_peak(
                 reference=problem.reference,
             )
         )
-        raise InfeasibleError(
+        raise PeakCapInfeasible(
             f"peak cap {problem.cap_w:.6g} W is below the smallest achievable bound "
             f"{least.details['peak_bound_w']:.6g} W (structure {problem.structure}, deadline "
-            f"{problem.energy.deadline_s:.6g} s)"
+            f"{problem.energy.deadline_s:.6g} s)",
+            least.details["peak_bound_w"],
         ) from None
 
 

@@ -163,16 +163,19 @@ def _check_peak_cap(saved, text):
     assert cap["unoptimised_peak_w"] == before_peak  # the same number, from the same runs
     assert cap["peak_cap_w"] == pytest.approx(0.8 * before_peak, rel=1e-15)
     assert "peak cap at 80 % of the unoptimised peak" in text
-    if cap["status"] == "infeasible":
-        assert "smallest achievable bound" in cap["message"]
-        return
+    applied = cap["applied_cap_w"]
+    if cap["status"] == "infeasible":  # 80 % unreachable: capped at the least bound instead
+        assert cap["least_bound_w"] > cap["peak_cap_w"]
+        assert applied == pytest.approx(cap["least_bound_w"] * (1 + 1e-4), rel=1e-15)
+    else:
+        assert applied == cap["peak_cap_w"]
     # the capped problem is the uncapped one with more constraints: never cheaper (BONMIN's
     # relative gap 1e-6 on the uncapped optimum)
     assert cap["energy_j"] >= cap["uncapped_energy_j"] * (1 - 1e-6)
-    assert cap["modelled_peak_w"] <= cap["peak_cap_w"]
+    assert cap["modelled_peak_w"] <= applied
     # the written programs re-simulated: the peak of the summed simulated traces
     assert cap["peak_power_w"] is not None
-    assert cap["peak_power_w"] <= cap["peak_cap_w"]
+    assert cap["peak_power_w"] <= applied
 
 
 def test_one_robot_demo_end_to_end(tmp_path):
