@@ -69,10 +69,11 @@ from stations.optimize.timing import IPOPT_OPTIONS
 PEAK_OBJECTIVES = ("energy", "peak", "weighted")
 STRUCTURES = ("auto", "exact", "fixed")
 
-EXACT_PAIRS = 40
+EXACT_PAIRS = 16
 """Above this many pairs of moves that can overlap, ``structure="auto"`` fixes the overlap
-structure (module docstring). Chosen, not measured: two binaries per pair, and BONMIN's B-BB
-on the mean MINLP slows down past ~16 zone-order binaries (stations.optimize.mean)."""
+structure (module docstring). Measured on seeded random stations (two binaries per pair, cap at
+80 % of the uncapped modelled peak, 2 cores shared with 3 other jobs): BONMIN proves 4 pairs in
+3 s, 16 in 26 s, and stops at its 120 s limit with 35."""
 
 CAP_MARGIN = 1e-6
 """The solver keeps P ≤ cap·(1 − CAP_MARGIN), so that restoring exact feasibility (durations
