@@ -60,6 +60,7 @@ from stations.optimize.energy_problem import (
     fix_pairs_by_deadline,
     restore_feasibility,
 )
+from stations.optimize.makespan import TIME_LIMIT_S as MAKESPAN_TIME_LIMIT_S
 from stations.optimize.makespan import solve_makespan
 from stations.optimize.mean import TIME_LIMIT_S, bonmin_options, solve_mean
 from stations.optimize.result import OptimizationResult
@@ -248,7 +249,7 @@ def build_peak(
     deadline = station.deadline_s if deadline_s is None else float(deadline_s)
     time_limit_s = TIME_LIMIT_S if time_limit_s is None else float(time_limit_s)
     model = PeakModel.of(station)
-    fastest = solve_makespan(station, time_limit_s=min(60.0, time_limit_s))
+    fastest = solve_makespan(station, time_limit_s=min(MAKESPAN_TIME_LIMIT_S, time_limit_s))
     if fastest.bound > deadline * (1 + 1e-9):
         raise InfeasibleError(
             f"deadline {deadline:.6g} s is below the minimum makespan {fastest.bound:.6g} s"
@@ -257,7 +258,6 @@ def build_peak(
     candidates = overlap_candidates(station, model, head0, tail0, deadline)
     if structure == "auto":
         structure = "exact" if len(candidates) <= EXACT_PAIRS else "fixed"
-    reference = None
     separations: tuple[tuple[int, int], ...] = ()
     pairs = candidates
     if structure == "exact":
