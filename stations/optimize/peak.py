@@ -76,9 +76,11 @@ structure (module docstring). Measured on seeded random stations (two binaries p
 80 % of the uncapped modelled peak, 2 cores shared with 3 other jobs): BONMIN proves 4 pairs in
 3 s, 16 in 26 s, and stops at its 120 s limit with 35."""
 
-CAP_MARGIN = 1e-6
-"""The solver keeps P ≤ cap·(1 − CAP_MARGIN), so that restoring exact feasibility (durations
-shortened by the solver's 1e-9·t_d tolerance, which raises p̂ by as little) stays below the cap."""
+CAP_MARGIN = 1e-5
+"""The solver keeps P ≤ cap·(1 − CAP_MARGIN), so that restoring exact feasibility stays below the
+cap: restoring shortens durations by the solver's accumulated tolerance (measured up to 2e-6 s
+on Station A with 170 separations), which raises p̂ by up to 2e-6 of the cap there. A result
+whose restored schedule still exceeds the cap gets status ``error`` (never a false claim)."""
 
 
 class PeakCapInfeasible(InfeasibleError):
@@ -479,6 +481,9 @@ def solve_peak_problem(problem: PeakProblem, t0: float | None = None) -> Optimiz
     solver_value = float(sol.value(opti.f)) if ok else float("nan")
     objective, unit = _objective(problem, e, peak)
     status, bound, source = _certificate(problem, ok, status_text, solver_value, objective)
+    over = problem.cap_w is not None and peak > problem.cap_w
+    if over:  # CAP_MARGIN did not cover the restoration: say so rather than claim the cap
+        status, bound, source = "error", float("-inf"), ""
     return OptimizationResult(
         method="mean+peak",
         status=status,
@@ -486,6 +491,7 @@ def solve_peak_problem(problem: PeakProblem, t0: float | None = None) -> Optimiz
             f"{'BONMIN B-BB' if energy.binaries or problem.overlap_binaries else 'IPOPT'}: "
             f"{status_text}; peak structure {problem.structure} ({len(problem.pairs)} overlap "
             f"pairs, {len(arcs)} separations), objective {problem.objective}"
+            + (f"; modelled peak {peak:.9g} W above the cap {problem.cap_w:.9g} W" if over else "")
         ),
         objective=objective,
         objective_unit=unit,
