@@ -13,7 +13,7 @@ from stations.formats.station_file import station_from_dict, station_to_dict
 from stations.model.energy import Exp2Signature
 from stations.model.station import Operation, Station
 from stations.optimize.mean import solve_mean
-from stations.optimize.peak import PeakModel, modelled_peak_w, solve_peak
+from stations.optimize.peak import CAP_MARGIN, PeakModel, modelled_peak_w, solve_peak
 
 SIG = Exp2Signature((2000.0, -2.0, 20.0, 1.0), 1.0, 3.0)  # energy minimum at ln(200)/3 = 1.77 s
 PEAK = PeakPower((1000.0, 0.0, 2000.0, 0.0), 1.0, 1.0, 3.0, standstill_power_w=100.0)
@@ -119,7 +119,9 @@ def test_fixed_structure_is_a_sound_restriction():
     assert fixed.status == "limit" and fixed.check().ok
     assert _overlap_s(fixed) > 1.0  # the reference's overlap is kept
     assert modelled_peak_w(station, fixed.durations_s, fixed.starts_s) <= cap
-    # overlapping, p̂(d_a) + p̂(d_b) ≤ cap binds: 2·(1000 + 2000/d²) = 2500 at d = 2.828 s
-    assert fixed.durations_s["a"] == pytest.approx(np.sqrt(8.0), rel=1e-5)
+    # overlapping, p̂(d_a) + p̂(d_b) ≤ cap binds: 2·(1000 + 2000/d²) = 2500 at d ≈ 2.83 s, the
+    # solver's cap being cap·(1 − CAP_MARGIN) (IPOPT tolerances: 1e-6 relative)
+    d_bind = np.sqrt(4000.0 / (cap * (1.0 - CAP_MARGIN) - 2000.0))
+    assert fixed.durations_s["a"] == pytest.approx(d_bind, rel=1e-6)
     assert fixed.energy_j >= exact.energy_j
     assert fixed.bound <= exact.energy_j <= fixed.objective
