@@ -620,6 +620,7 @@ def run_demo(settings: DemoSettings, progress: Callable[[str], None] = print) ->
             deadline,
             result,
             list(runs["before"].values()),
+            list(runs["after"].values()),
             lambda capped: _run_capped(ctx, pmap, rs, capped, signatures, deadline),
             progress,
         )

@@ -10,7 +10,11 @@ chain like the uncapped one; its re-simulated peak is reported beside the cap. T
 holds for the modelled power (each running move at its p̂, each standing robot at its
 standstill power); the re-simulated peak is what the robots would draw.
 
-When no schedule meets 80 % at the deadline (a critical robot, which cannot slow down, draws
+When the uncapped energy optimum's own re-simulated peak (its programs were run already) is
+within the cap, the cap costs nothing: the schedule that minimises energy without it already
+meets it, so nothing is solved or run again and the report says ``status = "met"``, with the
+model's (conservative) peak of that schedule beside the re-simulated one. Otherwise, when no
+schedule meets 80 % at the deadline (a critical robot, which cannot slow down, draws
 the peak), the report says so with the smallest achievable modelled bound, and caps there
 instead (that bound × (1 + :data:`LEAST_BOUND_MARGIN`)): what the least reachable cap costs,
 and its re-simulated peak against it.
@@ -27,7 +31,7 @@ from typing import TYPE_CHECKING
 from stations.apps.demo_report import station_peak_w
 from stations.errors import InfeasibleError
 from stations.model.station import Station
-from stations.optimize.peak import PeakCapInfeasible, solve_peak
+from stations.optimize.peak import PeakCapInfeasible, modelled_peak_w, solve_peak
 from stations.optimize.result import OptimizationResult
 from stations.rapid_io.retime import RetimeError
 
@@ -52,7 +56,9 @@ class PeakCapReport:
         unoptimised_peak_w: peak of the summed simulated power, original programs [W].
         cap_w: the cap, :data:`PEAK_CAP_FRACTION` of it [W].
         uncapped_energy_j: the uncapped optimum's predicted energy Σ g_i [J].
-        status: ``"ok"`` or ``"infeasible"`` (no schedule meets the cap under the model).
+        status: ``"met"`` (the uncapped optimum's re-simulated peak is within the cap),
+            ``"ok"`` (the capped optimum, solved and run) or ``"infeasible"`` (no schedule
+            meets the cap under the model).
         least_bound_w: infeasible: the smallest achievable modelled bound [W].
         applied_cap_w: the cap solved and run: ``cap_w``, or just above ``least_bound_w``.
         energy_j: the capped optimum's predicted energy at ``applied_cap_w`` [J].
@@ -106,6 +112,12 @@ class PeakCapReport:
             f"peak cap at {100 * PEAK_CAP_FRACTION:.0f} % of the unoptimised peak "
             f"({u / 1e3:.2f} kW -> {self.cap_w / 1e3:.2f} kW, {PEAK_DATASET}): "
         )
+        if self.status == "met":
+            return [
+                line + f"costs nothing: the energy optimum's re-simulated peak "
+                f"{self.resimulated_peak_w / 1e3:.2f} kW is already within it (its modelled "
+                f"peak, each running move at its p̂: {self.modelled_peak_w / 1e3:.2f} kW)"
+            ]
         if self.least_bound_w is not None:
             line += (
                 f"infeasible at this deadline (least modelled bound "
@@ -134,14 +146,16 @@ def peak_cap_phase(
     deadline_s: float,
     uncapped: OptimizationResult,
     unoptimised_runs: Sequence[RunSummary],
+    optimised_runs: Sequence[RunSummary],
     run_capped: Callable[[OptimizationResult], Sequence[RunSummary]],
     progress: Callable[[str], None] = print,
 ) -> PeakCapReport:
-    """Solve the capped optimum and, when feasible, run it.
+    """The uncapped optimum if it meets the cap, else the capped optimum, solved and run.
 
     Args:
         uncapped: the demo's ``mean`` optimum (the reference of the overlap structure).
         unoptimised_runs: every robot's run of its original program over the cycle.
+        optimised_runs: every robot's run of the uncapped optimum's written program.
         run_capped: writes the capped result as robot code and runs every robot over one
             cycle (the demo's stages 4 and 5).
     """
@@ -149,6 +163,19 @@ def peak_cap_phase(
     unoptimised_peak_w = station_peak_w(unoptimised_runs, PEAK_DATASET)
     cap = PEAK_CAP_FRACTION * unoptimised_peak_w
     report = PeakCapReport(unoptimised_peak_w, cap, uncapped.objective, "ok", applied_cap_w=cap)
+    optimised_peak_w = station_peak_w(optimised_runs, PEAK_DATASET)
+    if optimised_peak_w <= cap:
+        report = dataclasses.replace(
+            report,
+            status="met",
+            energy_j=uncapped.objective,
+            modelled_peak_w=modelled_peak_w(station, uncapped.durations_s, uncapped.starts_s),
+            resimulated_peak_w=optimised_peak_w,
+            resimulated_energy_j=sum(r.datasets[PEAK_DATASET].energy_j for r in optimised_runs),
+            message="met by the uncapped energy optimum",
+        )
+        progress(f"      {report.format_lines()[0]}")
+        return report
     try:
         capped = solve_peak(station, deadline_s, cap_w=cap, reference=uncapped)
     except PeakCapInfeasible as e:

@@ -164,6 +164,15 @@ def _check_peak_cap(saved, text):
     assert cap["peak_cap_w"] == pytest.approx(0.8 * before_peak, rel=1e-15)
     assert "peak cap at 80 % of the unoptimised peak" in text
     applied = cap["applied_cap_w"]
+    after = saved["station"]["after"]["datasets"]["simulated"]
+    if cap["status"] == "met":  # the uncapped optimum's own runs are within the cap: costs 0
+        assert after["peak_power_w"] <= cap["peak_cap_w"] == applied
+        assert cap["peak_power_w"] == after["peak_power_w"]  # the same runs
+        assert cap["energy_j"] == cap["uncapped_energy_j"] and cap["extra_energy_j"] == 0.0
+        assert "costs nothing" in text
+        return
+    # otherwise the uncapped optimum's runs exceed the cap, and the capped one is solved and run
+    assert after["peak_power_w"] > cap["peak_cap_w"]
     if cap["status"] == "infeasible":  # 80 % unreachable: capped at the least bound instead
         assert cap["least_bound_w"] > cap["peak_cap_w"]
         assert applied == pytest.approx(cap["least_bound_w"] * (1 + 1e-4), rel=1e-15)
