@@ -36,7 +36,6 @@ from robots.motion.sampling import sample_timeline
 from robots.motion.settings import MIN_ZONE_M, PATH_LIMIT_SAMPLES, MotionSettings
 from robots.motion.time_law import lead_in_corner, time_law
 from robots.motion.timeline import Timeline, TimelineEntry
-from robots.motion.topp import topp_law
 from robots.motion.torque_check import within_torque
 from robots.motion.trajectory import Trajectory
 from robots.rapid.program import (
@@ -480,9 +479,7 @@ class _Planner:
                 label,
             )
         else:
-            profile = time_law(
-                kin, path, spline, derivs, lim, label, topp_law(path, spline, derivs, lim)
-            )
+            profile = time_law(kin, path, spline, derivs, lim, label)
             t_req = [
                 ins.time_s * 100.0 / s.override_percent
                 for _, ins, s, _ in group

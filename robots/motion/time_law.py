@@ -1,12 +1,20 @@
-"""The jerk-limited time law of a linear group's path parameter, section by section."""
+"""The jerk-limited time law of a linear group's path parameter.
+
+:func:`time_law` is the grid law of :mod:`robots.motion.jerk_law` (limits that vary along
+the path); where it finds no law that passes its check, the law section by section with
+constant limits per section (:func:`section_time_law`), and :data:`LAWS_USED` counts which
+one each call got (reported by scripts/bench_motion.py and scripts/bench_motion_topp.py).
+"""
 
 from __future__ import annotations
 
 import math
+from collections import Counter
 
 import numpy as np
 
 from robots.errors import MotionError
+from robots.motion.jerk_law import grid_law
 from robots.motion.joint_profile import ruckig_move
 from robots.motion.linear_path import LinearPath
 from robots.motion.move_limits import MoveLimits
@@ -28,6 +36,11 @@ from robots.motion.settings import (
     TORQUE_CHECK_SHARE,
 )
 from robots.motion.topp import ToppLaw, limit_candidates, stretched_ladder, topp_law
+
+#: How many time laws this process planned with each law: "grid" (jerk_law.grid_law) and
+#: "sections" (the fallback, section_time_law). A counter for reports only; no result
+#: depends on it.
+LAWS_USED: Counter = Counter()
 
 _ACC_FRACTIONS = np.array([1.0, 0.7, 0.5, 0.35, 0.25, 0.15, 0.1, 0.05])
 _SPEED_FRACTIONS = 1.0 - np.arange(64) / 64.0
@@ -166,7 +179,7 @@ def lead_in_corner(
         (corner piece, time law of the path from the corner's end on).
     """
     q0 = spline(0.0)
-    topp = topp_law(path, spline, derivs, lim)
+    topp = _LAZY
     stop = (
         ruckig_move(kin, state, q0, lim, 0.0, label),
         time_law(kin, path, spline, derivs, lim, label, topp),
@@ -216,7 +229,36 @@ def lead_in_corner(
     return stop
 
 
+#: ``topp`` of :func:`time_law` not yet computed: the fallback computes it when it needs it.
+_LAZY = object()
+
+
 def time_law(
+    kin,
+    path: LinearPath,
+    spline,
+    derivs,
+    lim: MoveLimits,
+    label: str,
+    topp=_LAZY,
+    s_start: float = 0.0,
+    v_start: float = 0.0,
+):
+    """Jerk-limited time law of the path from ``s_start`` at path speed ``v_start`` (lowered
+    where the law cannot slow down from it): the grid law (:func:`grid_law`), or where it
+    finds none that passes its check, :func:`section_time_law` (counted in LAWS_USED).
+    ``topp``: the path's :func:`topp_law` if already computed (the fallback's proposals)."""
+    law = grid_law(path, spline, derivs, lim, s_start, v_start)
+    if law is not None:
+        LAWS_USED["grid"] += 1
+        return law
+    LAWS_USED["sections"] += 1
+    if topp is _LAZY:
+        topp = topp_law(path, spline, derivs, lim)
+    return section_time_law(kin, path, spline, derivs, lim, label, topp, s_start, v_start)
+
+
+def section_time_law(
     kin,
     path: LinearPath,
     spline,

@@ -173,9 +173,12 @@ def test_movel_straight_line_and_speed(robot, kin):
     assert traj.duration_s >= np.linalg.norm(b - a) / v
     assert_within_limits(traj, robot)
     # the TCP velocity from Pinocchio is the time derivative of the TCP position (central
-    # differences at 1 kHz: error ~ jerk * dt^2 / 6, well below 1e-5 m/s)
+    # differences at 1 kHz: error <= max|jerk| * dt^2 / 6 per axis, with the TCP jerk from
+    # differences of the exact accelerations, +20 % for its own difference error; a wrong
+    # velocity formula errs by a sizeable part of v)
     fd = np.gradient(traj.tcp_position, traj.dt_s, axis=0)[1:-1]
-    assert np.max(np.abs(fd - traj.tcp_velocity[1:-1])) < 1e-5
+    bound = 1.2 * np.max(np.abs(traj.tcp_jerk), axis=0) * traj.dt_s**2 / 6
+    assert np.all(np.max(np.abs(fd - traj.tcp_velocity[1:-1]), axis=0) <= bound + 1e-9)
 
 
 def test_linear_corner_blends_and_stays_on_lines_outside_the_zone(robot, kin):

@@ -1,0 +1,102 @@
+"""A path parameter s(t) through states on a grid: one quintic in time per grid interval."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def quintic_coefficients(p0, v0, a0, p1, v1, a1, h) -> np.ndarray:
+    """Coefficients c0..c5 of the quintic in local time τ ∈ [0, h] with position, velocity
+    and acceleration (p0, v0, a0) at τ = 0 and (p1, v1, a1) at τ = h (arrays). Shape (n, 6)."""
+    dp = p1 - p0
+    h2, h3 = h * h, h * h * h
+    c3 = (20.0 * dp - (8.0 * v1 + 12.0 * v0) * h - (3.0 * a0 - a1) * h2) / (2.0 * h3)
+    c4 = (-30.0 * dp + (14.0 * v1 + 16.0 * v0) * h + (3.0 * a0 - 2.0 * a1) * h2) / (2.0 * h3 * h)
+    c5 = (12.0 * dp - 6.0 * (v1 + v0) * h - (a0 - a1) * h2) / (2.0 * h3 * h2)
+    return np.column_stack([p0, v0, 0.5 * a0, c3, c4, c5])
+
+
+@dataclass(frozen=True, eq=False)
+class GridProfile:
+    """Path parameter s(t) through (s, ṡ, s̈) at grid nodes, reached at times ``t_nodes``.
+
+    Between nodes i and i+1, s(t) is the quintic that meets both nodes' position, speed and
+    acceleration (:func:`quintic_coefficients`), so s, ṡ and s̈ are continuous and the jerk
+    s⃛ is finite everywhere (it may step at a node). Same interface as
+    :class:`robots.motion.pieces.SProfile`: ``time_scale`` k >= 1 stretches time uniformly
+    (``\\T``): s(t) = s_1(t/k).
+    """
+
+    s_nodes: np.ndarray  # (n+1,) [path units]
+    t_nodes: np.ndarray  # (n+1,) [s], t_nodes[0] = 0
+    sd_nodes: np.ndarray  # (n+1,) [path units/s]
+    sdd_nodes: np.ndarray  # (n+1,) [path units/s²]
+    time_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        h = np.diff(self.t_nodes)
+        s, sd, sdd = self.s_nodes, self.sd_nodes, self.sdd_nodes
+        coeffs = quintic_coefficients(s[:-1], sd[:-1], sdd[:-1], s[1:], sd[1:], sdd[1:], h)
+        object.__setattr__(self, "_coeffs", coeffs)
+
+    @property
+    def v_start(self) -> float:
+        """Path speed at the first node [path units/s] (unscaled, as SProfile's)."""
+        return float(self.sd_nodes[0])
+
+    @property
+    def length(self) -> float:
+        return float(self.s_nodes[-1])
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.t_nodes[-1]) * self.time_scale
+
+    def stretched(self, c: float) -> GridProfile:
+        """The same profile run c times slower: ṡ/c, s̈/c² at the same nodes."""
+        return GridProfile(
+            self.s_nodes,
+            self.t_nodes * c,
+            self.sd_nodes / c,
+            self.sdd_nodes / c**2,
+            self.time_scale,
+        )
+
+    def evaluate(self, t: np.ndarray, snap: bool = False):
+        """(s, ṡ, s̈, s⃛) at times ``t`` [s] (and s⁗ if ``snap``), clipped to the profile."""
+        k = self.time_scale
+        tl = np.clip(np.asarray(t, float) / k, 0.0, self.t_nodes[-1])
+        i = np.clip(np.searchsorted(self.t_nodes, tl, side="right") - 1, 0, len(self.t_nodes) - 2)
+        tau = tl - self.t_nodes[i]
+        c = self._coeffs[i]
+        s = c[:, 0] + tau * (
+            c[:, 1] + tau * (c[:, 2] + tau * (c[:, 3] + tau * (c[:, 4] + tau * c[:, 5])))
+        )
+        sd = c[:, 1] + tau * (
+            2 * c[:, 2] + tau * (3 * c[:, 3] + tau * (4 * c[:, 4] + tau * 5 * c[:, 5]))
+        )
+        sdd = 2 * c[:, 2] + tau * (6 * c[:, 3] + tau * (12 * c[:, 4] + tau * 20 * c[:, 5]))
+        sddd = 6 * c[:, 3] + tau * (24 * c[:, 4] + tau * 60 * c[:, 5])
+        out = (np.clip(s, 0.0, self.length), sd / k, sdd / k**2, sddd / k**3)
+        if snap:
+            return (*out, (24 * c[:, 4] + 120 * c[:, 5] * tau) / k**4)
+        return out
+
+    def time_at(self, s_target: float) -> float:
+        """First time s(t) >= s_target [s] (bisection inside the node interval; s is
+        non-decreasing)."""
+        i = int(np.searchsorted(self.s_nodes, s_target, side="left")) - 1
+        i = min(max(i, 0), len(self.s_nodes) - 2)
+        lo, hi = float(self.t_nodes[i]), float(self.t_nodes[i + 1])
+        c = self._coeffs[i]
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            tau = mid - float(self.t_nodes[i])
+            s = c[0] + tau * (c[1] + tau * (c[2] + tau * (c[3] + tau * (c[4] + tau * c[5]))))
+            if s >= s_target:
+                hi = mid
+            else:
+                lo = mid
+        return hi * self.time_scale

@@ -1,0 +1,338 @@
+"""Jerk-limited time law with limits that vary along the path: a third-order TOPP on a grid.
+
+The path parameter's state at grid nodes s_0 < … < s_n is (x_i, u_i) = (ṡ², s̈). With
+u linear in s on each interval, x' = 2u makes x quadratic there and
+
+    x_{i+1} − x_i = Δ_i (u_i + u_{i+1}),                                   (dynamics)
+
+and every constraint of the second-order problem is linear in (x, u) at a node:
+|q′|²x ≤ v_max², x ≤ v_path², |q′u + q″x| ≤ a_max, lower ≤ a·u + b·x ≤ upper (the path
+torque bound). The jerk, s⃛ = ṡ·du/ds, gives the joint jerk
+
+    q⃛ = ṡ·(q′·w + 3q″·u + q‴·x),   w = du/ds = (u_{i+1} − u_i)/Δ_i,
+
+which is linear in (x, u) once ṡ is replaced by an upper bound σ ≥ ṡ of it:
+|q′w + 3q″u + q‴x| ≤ j_max/σ together with x ≤ σ² is sufficient (Consolini et al.'s
+pseudo-jerk idea; here the joint jerk itself). Each pass is one LP (HiGHS) maximising
+Σ Δ_i·x_i; σ starts as the second-order optimum (the jerk-free TOPP on the same grid, which
+bounds every jerk-limited law from above) and is then moved towards the last law
+(σ = min(σ_0, GROWTH·ṡ)), keeping the fastest. A start or stop at rest cannot have u linear
+in s (s̈ ∝ s^{1/3} under constant jerk), so the first and last intervals are pure jerk phases:
+x_1 = 1.5·Δ_0·u_1 (w at node 1 is u_1/(3Δ_0)) and the mirror at the end.
+
+The law is realised in time by :class:`robots.motion.grid_profile.GridProfile` (interval
+durations ∫ds/ṡ), and that realisation, not the LP, is what is checked: on samples at most
+0.25 ms apart every joint's velocity, acceleration and jerk, the torque bound and the TCP
+limit (:func:`law_stretch`); a realisation that lacks c > 1 is run c times slower, which
+holds exactly (q̇/c, q̈/c², q⃛/c³, dynamic torque /c²).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.sparse import coo_matrix
+
+from robots.motion.grid_profile import GridProfile
+from robots.motion.linear_path import LinearPath
+from robots.motion.move_limits import MoveLimits
+from robots.motion.settings import TORQUE_CHECK_SHARE
+
+#: Grid spacing of the law [path units] and the bounds on the number of intervals [1]
+#: (choice: 1 cm is 5 ms at 2 m/s, ~30 intervals per 0.15 s jerk ramp; 400 keeps an LP
+#: below ~50 ms on these machines).
+GRID_SPACING = 0.01
+MIN_INTERVALS = 40
+MAX_INTERVALS = 400
+#: First node spacing at both ends [path units] and its growth per node [1] (choice: a
+#: v100 move speeds up over ~8 mm; 0.25 mm × 1.25^k puts ~12 nodes there).
+END_SPACING = 2.5e-4
+END_GROWTH = 1.25
+#: Share of each limit the LP may use at the nodes [1]: the rest is room for what lies
+#: between nodes in the realised s(t) (the check, not this share, is the guarantee).
+NODE_SHARE = 0.97
+#: Passes after the second-order one and the growth of σ over the last law's ṡ [1]
+#: (choice: measured on the 1.1 m MoveL of scripts/bench_motion_topp.py, the fourth pass
+#: gains < 0.5 %).
+PASSES = 6
+GROWTH = 0.3
+DECAY = 0.5
+#: Longest sample spacing of the realisation's check [s].
+CHECK_STEP_S = 2.5e-4
+
+
+def _grid(path: LinearPath, s_start: float) -> np.ndarray:
+    """Nodes from ``s_start`` to the path's end: even spacing, plus 7 in each corner and a
+    graded spacing next to both ends (END_SPACING × END_GROWTH^k), where the law speeds up
+    from rest or slows down to it over a few millimetres at low speed."""
+    length = path.length - s_start
+    n = int(min(max(math.ceil(length / GRID_SPACING), MIN_INTERVALS), MAX_INTERVALS))
+    corners = [np.linspace(a, b, 7) for a, b in path.corner_spans() if b > s_start]
+    step = length / n
+    graded = np.cumsum(END_SPACING * END_GROWTH ** np.arange(64))
+    graded = graded[graded < min(4.0 * step, 0.5 * length)]
+    ends = [s_start + graded, path.length - graded]
+    nodes = np.unique(np.concatenate([np.linspace(s_start, path.length, n + 1), *corners, *ends]))
+    nodes = nodes[nodes >= s_start]
+    keep = np.concatenate([[True], np.diff(nodes) > 1e-6])
+    return nodes[keep]
+
+
+class _GridLP:
+    """The law's LP on one grid, built once; passes change only bounds and costs (warm start).
+
+    Columns: x_0..x_n, u_0..u_n. Rows (each a range lower ≤ row ≤ upper): the dynamics
+    (equalities), u_0 = u_n = 0, per node and joint the acceleration and torque rows, per
+    interval end and joint the jerk row, whose range ±j_max/σ is what a pass sets.
+    """
+
+    def __init__(self, s, d1, d2, d3, lim: MoveLimits, x_top, from_rest: bool) -> None:
+        import highspy  # here: only linear paths need it
+
+        n, dof = len(s) - 1, d1.shape[1]
+        dl = np.diff(s)
+        nx = n + 1
+        self.n, self.nx, self.from_rest, self.x_top = n, nx, from_rest, x_top
+        rows, cols, vals, lo, hi = [], [], [], [], []
+        count = 0
+
+        def add(entries, lower, upper):
+            """Rows (one per joint or one scalar): entries [(column (k,), coefficient (k, m))]."""
+            nonlocal count
+            lower = np.atleast_1d(np.asarray(lower, float))
+            m = lower.shape[-1]
+            k = lower.size // m
+            r = count + np.arange(k * m).reshape(k, m)
+            for col, coef in entries:
+                col = np.broadcast_to(np.asarray(col)[..., None] if np.ndim(col) else col, (k, m))
+                rows.append(r.ravel())
+                cols.append(col.ravel())
+                vals.append(np.broadcast_to(coef, (k, m)).ravel())
+            lo.append(lower.ravel())
+            hi.append(np.broadcast_to(upper, (k, m)).ravel())
+            count += k * m
+            return r.ravel()
+
+        X, U = 0, nx
+        add([(U + 0, 1.0)], [0.0], [0.0])
+        add([(U + n, 1.0)], [0.0], [0.0])
+        i = np.arange(1 if from_rest else 0, n - 1)
+        z = np.zeros((len(i), 1))
+        add(
+            [
+                (X + i + 1, 1.0),
+                (X + i, -1.0),
+                (U + i, -dl[i][:, None]),
+                (U + i + 1, -dl[i][:, None]),
+            ],
+            z,
+            z,
+        )
+        if from_rest:
+            add([(X + 1, 1.0), (U + 1, -1.5 * dl[0])], [0.0], [0.0])
+        add([(X + n - 1, 1.0), (U + n - 1, 1.5 * dl[-1])], [0.0], [0.0])
+        # the speed cap at mid-interval too: x there is (x_i + x_{i+1})/2 + (u_i − u_{i+1})Δ/4,
+        # above both nodes' x where u falls through the interval (the law arriving at a cap)
+        cap = np.minimum(x_top[i], x_top[i + 1])[:, None]
+        add(
+            [
+                (X + i, 0.5),
+                (X + i + 1, 0.5),
+                (U + i, 0.25 * dl[i][:, None]),
+                (U + i + 1, -0.25 * dl[i][:, None]),
+            ],
+            -np.inf * cap,
+            cap,
+        )
+        nodes = np.arange(nx)
+        amax = np.broadcast_to(lim.max_acceleration_rad_s2 * NODE_SHARE, d1.shape)
+        add([(X + nodes, d2), (U + nodes, d1)], -amax, amax)
+        if lim.torque is not None:
+            ta, tb, lower, upper = lim.torque.at(s)
+            share = NODE_SHARE * TORQUE_CHECK_SHARE
+            add([(X + nodes, tb), (U + nodes, ta)], share * lower, share * upper)
+        # jerk rows: q′w + 3q″u + q‴x at each end e of each interval, σ of node sigma_at
+        inf = np.full(d1.shape[1], np.inf)
+        jerk_rows, sigma_at = [], []
+        gi = np.arange(1 if from_rest else 0, n - 1)  # general intervals (u linear)
+        for at_start in (True, False):
+            e = gi if at_start else gi + 1
+            inv = (1.0 / dl[gi])[:, None]
+            c_lo = -d1[e] * inv + (3.0 * d2[e] if at_start else 0.0)
+            c_hi = d1[e] * inv + (0.0 if at_start else 3.0 * d2[e])
+            ones = np.ones((len(gi), 1))
+            jerk_rows.append(
+                add([(U + gi, c_lo), (U + gi + 1, c_hi), (X + e, d3[e])], -inf * ones, inf * ones)
+            )
+            sigma_at.append(np.repeat(e, dof))
+        if from_rest:  # pure jerk phase: w = u_1/(3Δ_0); at s_0 only q′·J, J = σ_1·u_1/(3Δ_0)
+            c = 1.0 / (3.0 * dl[0])
+            jerk_rows.append(add([(U + 1, d1[0] * c)], -inf, inf))
+            jerk_rows.append(add([(U + 1, d1[1] * c + 3.0 * d2[1]), (X + 1, d3[1])], -inf, inf))
+            sigma_at += [np.full(dof, 1), np.full(dof, 1)]
+        c = 1.0 / (3.0 * dl[-1])  # pure jerk phase to rest: w = −u_{n−1}/(3Δ)
+        m = n - 1
+        jerk_rows.append(add([(U + m, -d1[m] * c + 3.0 * d2[m]), (X + m, d3[m])], -inf, inf))
+        jerk_rows.append(add([(U + m, -d1[n] * c)], -inf, inf))
+        sigma_at += [np.full(dof, m), np.full(dof, m)]
+        self.jerk_rows = np.concatenate(jerk_rows).astype(np.int32)
+        self.sigma_at = np.concatenate(sigma_at)
+        self.jerk_limit = np.tile(lim.max_jerk_rad_s3 * NODE_SHARE, len(self.jerk_rows) // dof)
+        self.weight = np.r_[dl, 0.0] + np.r_[0.0, dl]
+
+        n_var = 2 * nx
+        a = coo_matrix(
+            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+            shape=(count, n_var),
+        ).tocsc()
+        lp = highspy.HighsLp()
+        lp.num_col_, lp.num_row_ = n_var, count
+        lp.col_cost_ = np.r_[-self.weight, np.zeros(nx)]
+        lp.col_lower_ = np.r_[np.zeros(nx), np.full(nx, -highspy.kHighsInf)]
+        lp.col_upper_ = np.r_[x_top, np.full(nx, highspy.kHighsInf)]
+        lp.row_lower_ = np.maximum(np.concatenate(lo), -highspy.kHighsInf)
+        lp.row_upper_ = np.minimum(np.concatenate(hi), highspy.kHighsInf)
+        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+        lp.a_matrix_.start_ = a.indptr
+        lp.a_matrix_.index_ = a.indices
+        lp.a_matrix_.value_ = a.data
+        h = highspy.Highs()
+        h.setOptionValue("output_flag", False)
+        h.setOptionValue("threads", 1)
+        h.passModel(lp)
+        self.highs, self.highspy = h, highspy
+
+    def solve(self, sigma: np.ndarray | None):
+        """(x, u) of the pass with upper speed bounds σ at the nodes (None: the second-order
+        pass, no jerk rows), or None if HiGHS finds no optimum."""
+        h, nx = self.highs, self.nx
+        cols = np.arange(nx, dtype=np.int32)
+        if sigma is not None:
+            # objective: the time Σ Δ/ṡ to first order about ṡ = σ, i.e. maximise Σ Δ·x/σ³
+            # (the second-order pass maximises Σ Δ·x: its optimum is the pointwise largest x)
+            cost = -self.weight / np.maximum(sigma, 1e-3 * float(np.max(sigma))) ** 3
+            h.changeColsCost(nx, cols, cost)
+            h.changeColsBounds(nx, cols, np.zeros(nx), np.minimum(self.x_top, sigma * sigma))
+            sg = sigma[self.sigma_at]
+            with np.errstate(divide="ignore"):
+                bound = np.where(sg > 0.0, self.jerk_limit / np.where(sg > 0, sg, 1.0), np.inf)
+            bound = np.minimum(bound, self.highspy.kHighsInf)
+            h.changeRowsBounds(len(self.jerk_rows), self.jerk_rows, -bound, bound)
+        h.run()
+        if h.getModelStatus() != self.highspy.HighsModelStatus.kOptimal:
+            return None
+        z = np.asarray(h.getSolution().col_value)
+        return np.maximum(z[:nx], 0.0), z[nx:]
+
+
+def grid_law(
+    path: LinearPath, spline, derivs, lim: MoveLimits, s_start: float = 0.0, v_start: float = 0.0
+) -> GridProfile | None:
+    """The jerk-limited law of the module docstring, checked and stretched (None: no LP
+    solution, or a realisation that cannot be checked)."""
+    s = _grid(path, s_start)
+    dl = np.diff(s)
+    d1, d2, d3 = (d(s) for d in derivs)
+    vmax = lim.max_velocity_rad_s * NODE_SHARE
+    v_path = np.minimum(path.speed_limit(s), 1e3)
+    v_path = np.minimum(
+        v_path, np.minimum(np.r_[v_path[1:], v_path[-1]], np.r_[v_path[0], v_path[:-1]])
+    )
+    with np.errstate(divide="ignore"):
+        x_top = np.min(np.where(np.abs(d1) > 1e-12, (vmax / np.abs(d1)) ** 2, np.inf), axis=1)
+    x_top = np.minimum(x_top, v_path**2)
+    from_rest = v_start <= 1e-9
+    x_top[-1] = 0.0
+    x_top[0] = 0.0 if from_rest else min(x_top[0], v_start**2)
+    lp = _GridLP(s, d1, d2, d3, lim, x_top, from_rest)
+    first = lp.solve(None)
+    if first is None:
+        return None
+    sigma0 = np.sqrt(first[0])
+    sigma = sigma0
+    best = None
+    for k in range(PASSES):
+        got = lp.solve(sigma)
+        if got is None:
+            break
+        prof = _realise(s, dl, got[0], got[1], from_rest)
+        if prof is not None and (best is None or prof.duration_s < best.duration_s):
+            best = prof
+        sigma = np.minimum(sigma0, (1.0 + GROWTH * DECAY**k) * np.sqrt(got[0]))
+    if best is None:
+        return None
+    c = law_stretch(best, path, derivs, spline, lim)
+    if not math.isfinite(c):
+        return None
+    return best.stretched(c * (1.0 + 1e-4)) if c > 1.0 else best
+
+
+def _realise(s, dl, x, u, from_rest: bool) -> GridProfile | None:
+    """The law's times at the nodes and its :class:`GridProfile`: ∫ds/ṡ over each interval
+    (8-point Gauss-Legendre on x quadratic in s; 3Δ/ṡ for the pure jerk phases at the ends);
+    None if the speed vanishes inside the path."""
+    n = len(dl)
+    sd = np.sqrt(x)
+    g, w = np.polynomial.legendre.leggauss(8)
+    sig = 0.5 * dl[:, None] * (g + 1.0)[None]  # (n, 8)
+    slope = (u[1:] - u[:-1]) / dl
+    xs = x[:-1, None] + 2.0 * u[:-1, None] * sig + slope[:, None] * sig * sig
+    general = np.ones(n, bool)
+    general[-1] = False
+    general[0] = not from_rest
+    if np.any(xs[general] <= 0.0) or sd[n - 1] <= 0.0 or (from_rest and sd[1] <= 0.0):
+        return None
+    h = np.empty(n)
+    h[general] = 0.5 * dl[general] * np.sum(w / np.sqrt(xs[general]), axis=1)
+    h[-1] = 3.0 * dl[-1] / sd[n - 1]
+    if from_rest:
+        h[0] = 3.0 * dl[0] / sd[1]
+    if not np.all(np.isfinite(h)) or np.any(h <= 0.0):
+        return None
+    t = np.concatenate([[0.0], np.cumsum(h)])
+    return GridProfile(s.copy(), t, sd, np.asarray(u, float).copy())
+
+
+def law_stretch(prof: GridProfile, path: LinearPath, derivs, spline, lim: MoveLimits) -> float:
+    """How much the realised law must be stretched in time to keep every joint limit, the
+    torque bound and the TCP/orientation limit (c ≤ 1: it keeps them; inf: s(t) runs
+    backwards somewhere, not a law).
+
+    Exact q̇ = q′ṡ, q̈ = q′s̈ + q″ṡ², q⃛ = q′s⃛ + 3q″ṡs̈ + q‴ṡ³ on samples at most
+    CHECK_STEP_S apart and at every node, each sample below its limit by what the quantity
+    can move before the next sample: the largest sampled derivative of the quantity (joint
+    snap q⁗ = q′s⁗ + 4q″ṡs⃛ + 3q″s̈² + 6q‴ṡ²s̈ + q⁗ṡ⁴ for the jerk) × 1.5 × dt/2 (the 1.5:
+    between samples 0.25 ms apart the snap of these paths changes by far less than half).
+    """
+    t_nodes = prof.t_nodes
+    parts = []
+    for i in range(len(t_nodes) - 1):
+        m = max(int(math.ceil((t_nodes[i + 1] - t_nodes[i]) / CHECK_STEP_S)), 4)
+        parts.append(np.linspace(t_nodes[i], t_nodes[i + 1], m + 1)[:-1])
+    t = np.concatenate([*parts, t_nodes[-1:]])
+    dt = float(np.max(np.diff(t)))
+    sv, sd, sdd, sddd, sdddd = prof.evaluate(t, snap=True)
+    if np.min(sd) < -1e-9 or np.any(np.diff(sv) < -1e-12):
+        return math.inf
+    q1, q2, q3 = (d(sv) for d in derivs)
+    q4 = spline.derivative(4)(sv) if spline.k >= 4 else np.zeros_like(q1)
+    qd = q1 * sd[:, None]
+    qdd = q1 * sdd[:, None] + q2 * (sd * sd)[:, None]
+    qddd = q1 * sddd[:, None] + 3.0 * q2 * (sd * sdd)[:, None] + q3 * (sd**3)[:, None]
+    q4t = (
+        q1 * sdddd[:, None]
+        + 4.0 * q2 * (sd * sddd)[:, None]
+        + 3.0 * q2 * (sdd * sdd)[:, None]
+        + 6.0 * q3 * (sd * sd * sdd)[:, None]
+        + q4 * (sd**4)[:, None]
+    )
+    slack_j = 0.75 * dt * np.max(np.abs(q4t), axis=0)
+    r_j = float(np.max((np.abs(qddd) + slack_j) / lim.max_jerk_rad_s3))
+    slack_a = 0.75 * dt * np.max(np.abs(qddd), axis=0)
+    r_a = float(np.max((np.abs(qdd) + slack_a) / lim.max_acceleration_rad_s2))
+    slack_v = 0.75 * dt * np.max(np.abs(qdd), axis=0)
+    r_v = float(np.max((np.abs(qd) + slack_v) / lim.max_velocity_rad_s))
+    r_t = 0.0 if lim.torque is None else lim.torque.ratio(sv, sd, sdd) / TORQUE_CHECK_SHARE
+    r_p = float(np.max((sd + 0.75 * dt * np.max(np.abs(sdd))) / path.speed_limit(sv)))
+    return max(r_v, math.sqrt(max(r_a, 0.0)), float(np.cbrt(r_j)), math.sqrt(r_t), r_p) * (1 + 1e-6)
