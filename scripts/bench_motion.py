@@ -3,7 +3,9 @@
 Prints the cost per move and per output sample, split into planning (IK, ruckig, path time
 laws, torque bounds and checks) and sampling (evaluation plus Pinocchio TCP kinematics), the
 IK cost per call, and the planner's cost per move beside the bare TOPP-RA call it is built on
-(robots.motion.topp.topp_law, timed where the planner calls it; ratio printed).
+(robots.motion.topp.topp_law on the same path, timed where the planner starts a linear
+group's time law and left out of the planning time; ratio printed), and how many time laws
+used the grid law and how many the section-law fallback (robots.motion.time_law.LAWS_USED).
 
 Usage: python scripts/bench_motion.py [program.mod]
 """
@@ -37,20 +39,23 @@ def main() -> None:
     n_moves = len(program.moves)
 
     topp_cost = {"calls": 0, "cpu_s": 0.0}
+    grid_law = time_law.grid_law
 
-    def timed_topp_law(*args, **kwargs):
-        c0 = time.process_time()
-        out = topp.topp_law(*args, **kwargs)
-        topp_cost["calls"] += 1
-        topp_cost["cpu_s"] += time.process_time() - c0
-        return out
+    def grid_law_beside_topp(path, spline, derivs, lim, *args, **kwargs):
+        # the bare TOPP-RA call on the group's path, once per group: for its law from rest at
+        # the path's start (a lead-in corner plans that one too, as its fine-point option)
+        if tuple(args[:2]) == (0.0, 0.0):
+            c0 = time.process_time()
+            topp.topp_law(path, spline, derivs, lim)
+            topp_cost["calls"] += 1
+            topp_cost["cpu_s"] += time.process_time() - c0
+        return grid_law(path, spline, derivs, lim, *args, **kwargs)
 
-    # the bare TOPP-RA call, timed where the planner makes it
-    planner.topp_law = time_law.topp_law = timed_topp_law
+    time_law.grid_law = grid_law_beside_topp
 
     start = time.process_time()
     tl, state = plan_timeline(kin, robot, program.instructions, q0, MotionSettings(), 1.4)
-    plan_s = time.process_time() - start
+    plan_s = time.process_time() - start - topp_cost["cpu_s"]
     start = time.process_time()
     traj = sample_timeline(kin, robot, tl, 1000.0, state)
     sample_s = time.process_time() - start
@@ -88,6 +93,7 @@ def main() -> None:
             f"per linear group (one TOPP-RA call each) {per_group * 1e3:.1f} ms: ratio "
             f"{per_group / per_call:.1f}"
         )
+    print(f"time laws: {dict(sorted(time_law.LAWS_USED.items()))} (grid law, section fallback)")
     print(f"load average {', '.join(f'{x:.1f}' for x in os.getloadavg())} on {os.cpu_count()} CPUs")
 
 

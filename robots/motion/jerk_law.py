@@ -87,7 +87,9 @@ class _GridLP:
     interval end and joint the jerk row, whose range ±j_max/σ is what a pass sets.
     """
 
-    def __init__(self, s, d1, d2, d3, lim: MoveLimits, x_top, from_rest: bool) -> None:
+    def __init__(
+        self, s, d1, d2, d3, lim: MoveLimits, x_top, from_rest: bool, second_order: bool = False
+    ) -> None:
         import highspy  # here: only linear paths need it
 
         n, dof = len(s) - 1, d1.shape[1]
@@ -115,36 +117,44 @@ class _GridLP:
             return r.ravel()
 
         X, U = 0, nx
-        add([(U + 0, 1.0)], [0.0], [0.0])
-        add([(U + n, 1.0)], [0.0], [0.0])
-        i = np.arange(1 if from_rest else 0, n - 1)
-        z = np.zeros((len(i), 1))
-        add(
-            [
-                (X + i + 1, 1.0),
-                (X + i, -1.0),
-                (U + i, -dl[i][:, None]),
-                (U + i + 1, -dl[i][:, None]),
-            ],
-            z,
-            z,
-        )
-        if from_rest:
-            add([(X + 1, 1.0), (U + 1, -1.5 * dl[0])], [0.0], [0.0])
-        add([(X + n - 1, 1.0), (U + n - 1, 1.5 * dl[-1])], [0.0], [0.0])
-        # the speed cap at mid-interval too: x there is (x_i + x_{i+1})/2 + (u_i − u_{i+1})Δ/4,
-        # above both nodes' x where u falls through the interval (the law arriving at a cap)
-        cap = np.minimum(x_top[i], x_top[i + 1])[:, None]
-        add(
-            [
-                (X + i, 0.5),
-                (X + i + 1, 0.5),
-                (U + i, 0.25 * dl[i][:, None]),
-                (U + i + 1, -0.25 * dl[i][:, None]),
-            ],
-            -np.inf * cap,
-            cap,
-        )
+        if second_order:
+            # TOPP-RA's discretisation: u constant on each interval, x_{i+1} = x_i + 2Δ_i·u_i,
+            # whose LP optimum is the pointwise largest x (the linear-u dynamics of the jerk
+            # passes would let x saw-tooth down to 0 at a node to stay high at its neighbours)
+            i = np.arange(n)
+            z = np.zeros((n, 1))
+            add([(X + i + 1, 1.0), (X + i, -1.0), (U + i, -2.0 * dl[:, None])], z, z)
+        else:
+            add([(U + 0, 1.0)], [0.0], [0.0])
+            add([(U + n, 1.0)], [0.0], [0.0])
+            i = np.arange(1 if from_rest else 0, n - 1)
+            z = np.zeros((len(i), 1))
+            add(
+                [
+                    (X + i + 1, 1.0),
+                    (X + i, -1.0),
+                    (U + i, -dl[i][:, None]),
+                    (U + i + 1, -dl[i][:, None]),
+                ],
+                z,
+                z,
+            )
+            if from_rest:
+                add([(X + 1, 1.0), (U + 1, -1.5 * dl[0])], [0.0], [0.0])
+            add([(X + n - 1, 1.0), (U + n - 1, 1.5 * dl[-1])], [0.0], [0.0])
+            # the speed cap at mid-interval too: x there is (x_i + x_{i+1})/2 + (u_i − u_{i+1})Δ/4,
+            # above both nodes' x where u falls through the interval (the law arriving at a cap)
+            cap = np.minimum(x_top[i], x_top[i + 1])[:, None]
+            add(
+                [
+                    (X + i, 0.5),
+                    (X + i + 1, 0.5),
+                    (U + i, 0.25 * dl[i][:, None]),
+                    (U + i + 1, -0.25 * dl[i][:, None]),
+                ],
+                -np.inf * cap,
+                cap,
+            )
         nodes = np.arange(nx)
         amax = np.broadcast_to(lim.max_acceleration_rad_s2 * NODE_SHARE, d1.shape)
         add([(X + nodes, d2), (U + nodes, d1)], -amax, amax)
@@ -152,33 +162,40 @@ class _GridLP:
             ta, tb, lower, upper = lim.torque.at(s)
             share = NODE_SHARE * TORQUE_CHECK_SHARE
             add([(X + nodes, tb), (U + nodes, ta)], share * lower, share * upper)
-        # jerk rows: q′w + 3q″u + q‴x at each end e of each interval, σ of node sigma_at
-        inf = np.full(d1.shape[1], np.inf)
-        jerk_rows, sigma_at = [], []
-        gi = np.arange(1 if from_rest else 0, n - 1)  # general intervals (u linear)
-        for at_start in (True, False):
-            e = gi if at_start else gi + 1
-            inv = (1.0 / dl[gi])[:, None]
-            c_lo = -d1[e] * inv + (3.0 * d2[e] if at_start else 0.0)
-            c_hi = d1[e] * inv + (0.0 if at_start else 3.0 * d2[e])
-            ones = np.ones((len(gi), 1))
-            jerk_rows.append(
-                add([(U + gi, c_lo), (U + gi + 1, c_hi), (X + e, d3[e])], -inf * ones, inf * ones)
-            )
-            sigma_at.append(np.repeat(e, dof))
-        if from_rest:  # pure jerk phase: w = u_1/(3Δ_0); at s_0 only q′·J, J = σ_1·u_1/(3Δ_0)
-            c = 1.0 / (3.0 * dl[0])
-            jerk_rows.append(add([(U + 1, d1[0] * c)], -inf, inf))
-            jerk_rows.append(add([(U + 1, d1[1] * c + 3.0 * d2[1]), (X + 1, d3[1])], -inf, inf))
-            sigma_at += [np.full(dof, 1), np.full(dof, 1)]
-        c = 1.0 / (3.0 * dl[-1])  # pure jerk phase to rest: w = −u_{n−1}/(3Δ)
-        m = n - 1
-        jerk_rows.append(add([(U + m, -d1[m] * c + 3.0 * d2[m]), (X + m, d3[m])], -inf, inf))
-        jerk_rows.append(add([(U + m, -d1[n] * c)], -inf, inf))
-        sigma_at += [np.full(dof, m), np.full(dof, m)]
-        self.jerk_rows = np.concatenate(jerk_rows).astype(np.int32)
-        self.sigma_at = np.concatenate(sigma_at)
-        self.jerk_limit = np.tile(lim.max_jerk_rad_s3 * NODE_SHARE, len(self.jerk_rows) // dof)
+        if second_order:
+            self.jerk_rows = np.zeros(0, np.int32)
+        else:
+            # jerk rows: q′w + 3q″u + q‴x at each end e of each interval, σ of node sigma_at
+            inf = np.full(d1.shape[1], np.inf)
+            jerk_rows, sigma_at = [], []
+            gi = np.arange(1 if from_rest else 0, n - 1)  # general intervals (u linear)
+            for at_start in (True, False):
+                e = gi if at_start else gi + 1
+                inv = (1.0 / dl[gi])[:, None]
+                c_lo = -d1[e] * inv + (3.0 * d2[e] if at_start else 0.0)
+                c_hi = d1[e] * inv + (0.0 if at_start else 3.0 * d2[e])
+                ones = np.ones((len(gi), 1))
+                jerk_rows.append(
+                    add(
+                        [(U + gi, c_lo), (U + gi + 1, c_hi), (X + e, d3[e])],
+                        -inf * ones,
+                        inf * ones,
+                    )
+                )
+                sigma_at.append(np.repeat(e, dof))
+            if from_rest:  # pure jerk phase: w = u_1/(3Δ_0); at s_0 only q′·J, J = σ_1·u_1/(3Δ_0)
+                c = 1.0 / (3.0 * dl[0])
+                jerk_rows.append(add([(U + 1, d1[0] * c)], -inf, inf))
+                jerk_rows.append(add([(U + 1, d1[1] * c + 3.0 * d2[1]), (X + 1, d3[1])], -inf, inf))
+                sigma_at += [np.full(dof, 1), np.full(dof, 1)]
+            c = 1.0 / (3.0 * dl[-1])  # pure jerk phase to rest: w = −u_{n−1}/(3Δ)
+            m = n - 1
+            jerk_rows.append(add([(U + m, -d1[m] * c + 3.0 * d2[m]), (X + m, d3[m])], -inf, inf))
+            jerk_rows.append(add([(U + m, -d1[n] * c)], -inf, inf))
+            sigma_at += [np.full(dof, m), np.full(dof, m)]
+            self.jerk_rows = np.concatenate(jerk_rows).astype(np.int32)
+            self.sigma_at = np.concatenate(sigma_at)
+            self.jerk_limit = np.tile(lim.max_jerk_rad_s3 * NODE_SHARE, len(self.jerk_rows) // dof)
         self.weight = np.r_[dl, 0.0] + np.r_[0.0, dl]
 
         n_var = 2 * nx
@@ -245,8 +262,8 @@ def grid_law(
     from_rest = v_start <= 1e-9
     x_top[-1] = 0.0
     x_top[0] = 0.0 if from_rest else min(x_top[0], v_start**2)
+    first = _GridLP(s, d1, d2, d3, lim, x_top, from_rest, second_order=True).solve(None)
     lp = _GridLP(s, d1, d2, d3, lim, x_top, from_rest)
-    first = lp.solve(None)
     if first is None:
         return None
     sigma0 = np.sqrt(first[0])
