@@ -1,0 +1,150 @@
+"""The grid time law of linear paths (robots/motion/jerk_law.py) and its realisation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import robots.motion.time_law as time_law
+from robots.model.dynamic_limits import TORQUE_MARGIN
+from robots.model.dynamics import inverse_dynamics
+from robots.motion import frame_matrix, plan_instructions
+from robots.motion.frames import robtarget_at
+from robots.motion.jerk_law import law_stretch
+from robots.motion.pieces import PathPiece
+from robots.motion.topp import torque_line_time_bound_s
+from robots.rapid.program import MoveInstruction, SourceRef
+from tests.rapid_programs import FINE, GUN, speed, zone
+
+Q_A = np.radians([0.0, 10.0, -20.0, 0.0, 40.0, 0.0])
+Q_B = np.radians([30.0, 20.0, -10.0, 20.0, 50.0, -30.0])
+Q_C = np.radians([40.0, 5.0, -30.0, 10.0, 60.0, -20.0])
+
+
+def movel(kin, q, v, z=FINE, line=1):
+    return MoveInstruction(
+        "MoveL",
+        robtarget_at(kin, q, GUN, f"p{line}"),
+        speed(v),
+        z,
+        GUN,
+        None,
+        None,
+        None,
+        SourceRef("test.mod", line, 5),
+    )
+
+
+def planned_laws(monkeypatch, robot, instructions):
+    """Plan ``instructions`` from rest at Q_A; the grid laws the planner made, with the
+    path, spline, derivatives and limits each was made for."""
+    seen = []
+    real = time_law.grid_law
+
+    def spy(path, spline, derivs, lim, *args):
+        law = real(path, spline, derivs, lim, *args)
+        seen.append((path, spline, derivs, lim, law))
+        return law
+
+    monkeypatch.setattr(time_law, "grid_law", spy)
+    traj = plan_instructions(instructions, robot, Q_A)
+    return traj, seen
+
+
+def dense_ratio(robot, path, spline, derivs, lim, law, rate_hz=20_000.0):
+    """Largest share of a limit on a uniform grid at ``rate_hz`` (independent of the law's
+    own check samples), as the time stretch it would need: max(q̇/v, √(q̈/a), ∛(q⃛/j),
+    √(torque / bound), ṡ / TCP limit). The torque is the nominal inverse dynamics, not the
+    path coefficients the law used."""
+    t = np.linspace(0.0, law.duration_s, int(law.duration_s * rate_hz) + 1)
+    q, qd, qdd, qddd = PathPiece(spline, derivs, law, law.duration_s).evaluate(t)
+    s, sd, _, _ = law.evaluate(t)
+    tau = inverse_dynamics(robot, q, qd, qdd).total_nm
+    r_t = np.max(np.abs(tau) / (TORQUE_MARGIN * robot.limits.max_torque_nm))
+    return max(
+        float(np.max(np.abs(qd) / lim.max_velocity_rad_s)),
+        math.sqrt(float(np.max(np.abs(qdd) / lim.max_acceleration_rad_s2))),
+        float(np.cbrt(np.max(np.abs(qddd) / lim.max_jerk_rad_s3))),
+        math.sqrt(float(r_t)),
+        float(np.max(sd / path.speed_limit(s))),
+    )
+
+
+def test_realisation_meets_the_nodes_and_integrates(monkeypatch, robot, kin):
+    # Each interval's quintic passes through its nodes' (s, ṡ, s̈), and ṡ, s̈, s⃛ are the
+    # derivatives of s, ṡ, s̈: trapezoidal integrals at 20 kHz agree to dt²/12·max|next| ·
+    # duration (< 1e-7 here) for s and ṡ; the jerk may step at a node, where the rule errs
+    # by |step|·dt/2, so s̈ is allowed the sum of those (+1e-6). A wrong coefficient would be
+    # off by a sizeable part of the path, its speed or its acceleration.
+    _, seen = planned_laws(monkeypatch, robot, [movel(kin, Q_B, 1.0)])
+    law = seen[-1][-1]
+    s, sd, sdd, _ = law.evaluate(law.t_nodes)
+    np.testing.assert_allclose(s, law.s_nodes, atol=1e-9)
+    np.testing.assert_allclose(sd, law.sd_nodes, atol=1e-9)
+    np.testing.assert_allclose(sdd, law.sdd_nodes, atol=1e-7)
+    t = np.linspace(0.0, law.duration_s, int(law.duration_s * 20_000) + 1)
+    vals = law.evaluate(t)
+    dt = t[1] - t[0]
+    steps = float(np.sum(np.abs(np.diff(vals[3])))) * dt / 2
+    for lower, higher, tol in ((0, 1, 1e-7), (1, 2, 1e-6), (2, 3, steps + 1e-6)):
+        trapezoids = 0.5 * (vals[higher][1:] + vals[higher][:-1]) * dt
+        integral = np.concatenate([[0.0], np.cumsum(trapezoids)])
+        assert np.max(np.abs(vals[lower][0] + integral - vals[lower])) < tol
+    # s never runs backwards and ends at rest at the path's end
+    assert np.all(np.diff(vals[0]) >= -1e-12) and abs(vals[0][-1] - law.length) < 1e-9
+
+
+@pytest.mark.parametrize("v_tcp", [0.5, 2.0])
+def test_check_is_neither_lax_nor_strict(monkeypatch, robot, kin, v_tcp):
+    # The law's own check (law_stretch) accepted the planned law: on an independent 20 kHz
+    # grid with the nominal inverse dynamics it keeps every limit (0.5 % covers the path
+    # torque coefficients' interpolation between IK knots, which the check uses). The same law
+    # run 10 % faster is rejected by the check (stretch ≈ 1/0.9 × the accepted one's) and
+    # really breaks a limit on the dense grid: the check is not too strict either (within 2 %).
+    _, seen = planned_laws(monkeypatch, robot, [movel(kin, Q_B, v_tcp)])
+    path, spline, derivs, lim, law = seen[-1]
+    c = law_stretch(law, path, derivs, spline, lim)
+    assert c <= 1.0
+    r = dense_ratio(robot, path, spline, derivs, lim, law)
+    assert r <= 1.0 + 5e-3
+    fast = law.stretched(0.9)
+    c_fast = law_stretch(fast, path, derivs, spline, lim)
+    assert c_fast == pytest.approx(c / 0.9, rel=5e-3)  # the dense slack terms shift it a bit
+    assert dense_ratio(robot, path, spline, derivs, lim, fast) >= c_fast * 0.98
+
+
+@pytest.mark.parametrize("v_tcp", [1.0, 2.0])
+def test_grid_law_beats_constant_limits_per_section(monkeypatch, robot, kin, v_tcp):
+    # Both laws keep the same limits (each checked on its own dense samples); limits that vary
+    # along the line are faster where the line's fast part is long (measured: 1.33 vs 1.42 s
+    # at v1000, 0.90 vs 1.06 s at v2000), and neither beats the jerk-free TOPP-RA bound
+    # (0.5 %: its discretisation).
+    target = robtarget_at(kin, Q_B, GUN, "pB")
+    _, seen = planned_laws(monkeypatch, robot, [movel(kin, Q_B, v_tcp)])
+    path, spline, derivs, lim, law = seen[-1]
+    sections = time_law.section_time_law(
+        kin, path, spline, derivs, lim, "t", time_law.topp_law(path, spline, derivs, lim)
+    )
+    bound = torque_line_time_bound_s(
+        kin,
+        robot,
+        Q_A,
+        frame_matrix(target.frame),
+        frame_matrix(GUN.tframe),
+        v_tcp,
+        math.radians(500.0),
+    )
+    assert bound * (1 - 5e-3) <= law.duration_s < 0.97 * sections.duration_s
+
+
+def test_fallback_to_the_section_law_is_counted(monkeypatch, robot, kin):
+    # Where the grid law finds no law (here: forced), the group is timed by the section law,
+    # and the count says so; the plan is the section law's.
+    monkeypatch.setattr(time_law, "grid_law", lambda *args: None)
+    before = time_law.LAWS_USED["sections"]
+    ins = [movel(kin, Q_B, 1.0, zone(50)), movel(kin, Q_C, 0.5, line=2)]
+    traj = plan_instructions(ins, robot, Q_A)
+    assert time_law.LAWS_USED["sections"] == before + 1
+    assert traj.duration_s > 0.0
