@@ -19,6 +19,7 @@ import numpy as np
 from robots import load_robot
 from robots.model.kinematics import build_kinematics
 from robots.motion import frame_matrix, plan_instructions
+from robots.motion.time_law import LAWS_USED
 from robots.motion.frames import robtarget_at
 from robots.motion.topp import torque_line_time_bound_s
 from robots.rapid.program import (
@@ -89,6 +90,7 @@ def main() -> None:
             f"{v:11.1f}  {ours:11.3f}  {bound:17.3f}  {ours / bound:5.2f}  {corner:14.3f}"
             f"  {cpu * 1e3:13.0f}"
         )
+    print(f"time laws: {dict(sorted(LAWS_USED.items()))} (grid law, section fallback)")
 
 
 if __name__ == "__main__":

@@ -244,26 +244,51 @@ class _GridLP:
 
 
 def grid_law(
-    path: LinearPath, spline, derivs, lim: MoveLimits, s_start: float = 0.0, v_start: float = 0.0
+    path: LinearPath,
+    spline,
+    derivs,
+    lim: MoveLimits,
+    s_start: float = 0.0,
+    v_start: float = 0.0,
+    cache: dict | None = None,
 ) -> GridProfile | None:
     """The jerk-limited law of the module docstring, checked and stretched (None: no LP
-    solution, or a realisation that cannot be checked)."""
-    s = _grid(path, s_start)
-    dl = np.diff(s)
-    d1, d2, d3 = (d(s) for d in derivs)
-    vmax = lim.max_velocity_rad_s * NODE_SHARE
-    v_path = np.minimum(path.speed_limit(s), 1e3)
-    v_path = np.minimum(
-        v_path, np.minimum(np.r_[v_path[1:], v_path[-1]], np.r_[v_path[0], v_path[:-1]])
-    )
-    with np.errstate(divide="ignore"):
-        x_top = np.min(np.where(np.abs(d1) > 1e-12, (vmax / np.abs(d1)) ** 2, np.inf), axis=1)
-    x_top = np.minimum(x_top, v_path**2)
+    solution, or a realisation that cannot be checked).
+
+    ``cache``: a dict kept by a caller that asks for laws of the same path and limits from
+    the same ``s_start`` at several start speeds (a joint→linear corner's search); the grid
+    and both LPs are built once, and each call changes the start speed's bound only. The
+    LPs then start from the last call's basis, so the caller must make its calls in an order
+    that depends on its inputs only (it does: the search is deterministic).
+    """
     from_rest = v_start <= 1e-9
-    x_top[-1] = 0.0
-    x_top[0] = 0.0 if from_rest else min(x_top[0], v_start**2)
-    first = _GridLP(s, d1, d2, d3, lim, x_top, from_rest, second_order=True).solve(None)
-    lp = _GridLP(s, d1, d2, d3, lim, x_top, from_rest)
+    key = (float(s_start), from_rest)
+    if cache is not None and key in cache:
+        s, dl, x_top, lp2, lp = cache[key]
+    else:
+        s = _grid(path, s_start)
+        dl = np.diff(s)
+        d1, d2, d3 = (d(s) for d in derivs)
+        vmax = lim.max_velocity_rad_s * NODE_SHARE
+        v_path = np.minimum(path.speed_limit(s), 1e3)
+        v_path = np.minimum(
+            v_path, np.minimum(np.r_[v_path[1:], v_path[-1]], np.r_[v_path[0], v_path[:-1]])
+        )
+        with np.errstate(divide="ignore"):
+            x_top = np.min(np.where(np.abs(d1) > 1e-12, (vmax / np.abs(d1)) ** 2, np.inf), axis=1)
+        x_top = np.minimum(x_top, v_path**2)
+        x_top[-1] = 0.0
+        x_cap = x_top[0]
+        x_top[0] = 0.0 if from_rest else min(x_cap, v_start**2)
+        lp2 = _GridLP(s, d1, d2, d3, lim, x_top, from_rest, second_order=True)
+        lp = _GridLP(s, d1, d2, d3, lim, x_top, from_rest)
+        lp.x_cap = lp2.x_cap = x_cap
+        if cache is not None:
+            cache[key] = (s, dl, x_top, lp2, lp)
+    if not from_rest:
+        x_top[0] = min(lp.x_cap, v_start**2)
+        lp2.highs.changeColBounds(0, 0.0, float(x_top[0]))
+    first = lp2.solve(None)
     if first is None:
         return None
     sigma0 = np.sqrt(first[0])

@@ -192,7 +192,8 @@ def lead_in_corner(
     v_cap = v_tcp * path.ell[0] / path.lengths[0]
     d1, d2 = derivs[0], derivs[1]
     q_t = spline(s0)
-    fastest = time_law(kin, path, spline, derivs, lim, label, topp, s0, v_cap)
+    cache: dict = {}  # the grid law's LPs from s0, built once for every start speed
+    fastest = time_law(kin, path, spline, derivs, lim, label, topp, s0, v_cap, cache)
     tried: dict[float, tuple] = {}
 
     def corner(f: float) -> float:
@@ -200,7 +201,9 @@ def lead_in_corner(
         if f not in tried:
             profile = fastest if f == 1.0 else None
             if profile is None:
-                profile = time_law(kin, path, spline, derivs, lim, label, topp, s0, f * v_cap)
+                profile = time_law(
+                    kin, path, spline, derivs, lim, label, topp, s0, f * v_cap, cache
+                )
             b0 = profile.v_start
             try:
                 piece = ruckig_move(kin, state, q_t, lim, 0.0, label, d1(s0) * b0, d2(s0) * b0**2)
@@ -243,12 +246,14 @@ def time_law(
     topp=_LAZY,
     s_start: float = 0.0,
     v_start: float = 0.0,
+    cache: dict | None = None,
 ):
     """Jerk-limited time law of the path from ``s_start`` at path speed ``v_start`` (lowered
     where the law cannot slow down from it): the grid law (:func:`grid_law`), or where it
     finds none that passes its check, :func:`section_time_law` (counted in LAWS_USED).
-    ``topp``: the path's :func:`topp_law` if already computed (the fallback's proposals)."""
-    law = grid_law(path, spline, derivs, lim, s_start, v_start)
+    ``topp``: the path's :func:`topp_law` if already computed (the fallback's proposals);
+    ``cache``: :func:`grid_law`'s, for laws of one path from one ``s_start``."""
+    law = grid_law(path, spline, derivs, lim, s_start, v_start, cache)
     if law is not None:
         LAWS_USED["grid"] += 1
         return law
