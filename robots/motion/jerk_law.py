@@ -45,6 +45,10 @@ from robots.motion.settings import TORQUE_CHECK_SHARE
 GRID_SPACING = 0.01
 MIN_INTERVALS = 40
 MAX_INTERVALS = 400
+#: Nodes per corner [1] (choice: as many as its IK knots, 24 intervals; with 7 the corner's
+#: path jerk q‴ changed so much between nodes that a z50 corner's realisation broke the jerk
+#: limit by 21 % between them and the whole law was stretched by 7.8 %).
+CORNER_NODES = 25
 #: First node spacing at both ends [path units] and its growth per node [1] (choice: a
 #: v100 move speeds up over ~8 mm; 0.25 mm × 1.25^k puts ~12 nodes there).
 END_SPACING = 2.5e-4
@@ -63,12 +67,12 @@ CHECK_STEP_S = 2.5e-4
 
 
 def _grid(path: LinearPath, s_start: float) -> np.ndarray:
-    """Nodes from ``s_start`` to the path's end: even spacing, plus 7 in each corner and a
-    graded spacing next to both ends (END_SPACING × END_GROWTH^k), where the law speeds up
+    """Nodes from ``s_start`` to the path's end: even spacing, CORNER_NODES in each corner and
+    a graded spacing next to both ends (END_SPACING × END_GROWTH^k), where the law speeds up
     from rest or slows down to it over a few millimetres at low speed."""
     length = path.length - s_start
     n = int(min(max(math.ceil(length / GRID_SPACING), MIN_INTERVALS), MAX_INTERVALS))
-    corners = [np.linspace(a, b, 7) for a, b in path.corner_spans() if b > s_start]
+    corners = [np.linspace(a, b, CORNER_NODES) for a, b in path.corner_spans() if b > s_start]
     step = length / n
     graded = np.cumsum(END_SPACING * END_GROWTH ** np.arange(64))
     graded = graded[graded < min(4.0 * step, 0.5 * length)]
