@@ -8,10 +8,11 @@ In short:
   max_velocity·Override, acceleration ≤ max_acceleration·Acc, jerk ≤ max_jerk·Ramp; the
   duration is at least (TCP path length)/v_tcp and (reorientation)/v_ori.
 - **Linear moves** (MoveL, SpotL): TCP on a straight line, orientation by slerp; joint path
-  from IK at dense knots (quintic spline); a jerk-limited time law of the path parameter,
-  section by section (1-DoF ruckig under constant path limits proposed by the TOPP-RA
-  time-optimal law, each section's profile checked against every joint limit, else
-  slowed down, down to limits that provably hold; the TCP at or below v_tcp).
+  from IK at dense knots (quintic spline); a jerk-limited time law of the path parameter
+  whose limits vary along the path (a third-order TOPP on a grid: successive LPs in
+  (ṡ², s̈), realised as quintics in time, checked densely against every joint limit, the
+  torque bound and v_tcp, and slowed where it would break one); where it finds no law, the
+  older law section by section under constant limits (counted).
 - **Zones**: linear→linear corners are Cartesian (C³ septic blend from zone edge to zone
   edge); a joint move's zone is a hand-over to the next move's ruckig profile from the state
   at which the TCP enters the zone (onto the next line at the zone's far edge for a linear
