@@ -455,13 +455,11 @@ def test_never_faster_than_the_time_optimal_bound(robot, kin, v_tcp):
         math.radians(500.0),
     )
     assert ours >= bound * (1 - 5e-3)
-    # and within 1.15x of it (issue 12). A jerk-limited law pays at least about one ramp
-    # time (acceleration / jerk = 0.15 s, limits.toml) more than the jerk-free bound once it
-    # reaches its acceleration, which the bound does not: measured 1.02 at v200, 1.08 at v500,
-    # 1.21 at v1000 against the bound alone (scripts/bench_motion_topp.py), so the ramp time
-    # is added to the bound; the rest is constant limits per section.
-    ramp = robot.limits.acceleration_ramp_time_s
-    assert ours <= 1.15 * (bound + (ramp if v_tcp >= 1.0 else 0.0))
+    # and within 1.15x of it up to v1000 (issue 12), with the grid law's limits that vary
+    # along the line: measured 1.02 at v200, 1.06 at v500, 1.14 at v1000 (the section law:
+    # 1.02, 1.08, 1.21; scripts/bench_motion_topp.py). Faster moves pay for the jerk ramps
+    # (0.15 s each, limits.toml), which the bound does not have: 1.25 at v2000.
+    assert ours <= 1.15 * bound
 
 
 def test_samples_integrate_consistently_across_hand_overs(robot, kin):
