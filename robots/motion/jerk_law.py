@@ -76,10 +76,24 @@ def _grid(path: LinearPath, s_start: float) -> np.ndarray:
     step = length / n
     graded = np.cumsum(END_SPACING * END_GROWTH ** np.arange(64))
     graded = graded[graded < min(4.0 * step, 0.5 * length)]
-    ends = [s_start + graded, path.length - graded]
-    nodes = np.unique(np.concatenate([np.linspace(s_start, path.length, n + 1), *corners, *ends]))
-    nodes = nodes[nodes >= s_start]
-    keep = np.concatenate([[True], np.diff(nodes) > 1e-6])
+    special = np.concatenate(
+        [*corners, s_start + graded, path.length - graded, [s_start, path.length]]
+    )
+    special = special[(special >= s_start) & (special <= path.length)]
+    uniform = np.linspace(s_start, path.length, n + 1)
+    # an even node inside a corner or the graded ends, or closer than half a step to one of
+    # their nodes, goes: two nodes microns apart made an interval of microseconds whose
+    # quintic's jerk and snap were far above the limits (a 25x stretch of a whole law)
+    inside = np.zeros(len(uniform), bool)
+    for a, b in [
+        *path.corner_spans(),
+        (s_start, s_start + graded[-1] if len(graded) else s_start),
+        (path.length - (graded[-1] if len(graded) else 0.0), path.length),
+    ]:
+        inside |= (uniform > a) & (uniform < b)
+    gap = np.min(np.abs(uniform[:, None] - special[None, :]), axis=1)
+    nodes = np.unique(np.concatenate([uniform[~inside & (gap >= 0.5 * step)], special]))
+    keep = np.concatenate([[True], np.diff(nodes) > 1e-9])
     return nodes[keep]
 
 
@@ -268,7 +282,7 @@ def grid_law(
     from_rest = v_start <= 1e-9
     key = (float(s_start), from_rest)
     if cache is not None and key in cache:
-        s, dl, x_top, lp2, lp = cache[key]
+        s, dl, x_top, x_mvc, lp2, lp = cache[key]
     else:
         s = _grid(path, s_start)
         dl = np.diff(s)
@@ -284,19 +298,28 @@ def grid_law(
         x_top[-1] = 0.0
         x_cap = x_top[0]
         x_top[0] = 0.0 if from_rest else min(x_cap, v_start**2)
+        x_mvc = _velocity_curve(s, d1, d2, lim, x_top)
         lp2 = _GridLP(s, d1, d2, d3, lim, x_top, from_rest, second_order=True)
         lp = _GridLP(s, d1, d2, d3, lim, x_top, from_rest)
         lp.x_cap = lp2.x_cap = x_cap
         if cache is not None:
-            cache[key] = (s, dl, x_top, lp2, lp)
+            cache[key] = (s, dl, x_top, x_mvc, lp2, lp)
     if not from_rest:
         x_top[0] = min(lp.x_cap, v_start**2)
         lp2.highs.changeColBounds(0, 0.0, float(x_top[0]))
     first = lp2.solve(None)
     if first is None:
         return None
-    sigma0 = np.sqrt(first[0])
-    sigma = sigma0
+    # σ of the first jerk pass: the second-order optimum, with the single-node dips of its
+    # LP solution (a saw-tooth x that trades one node for its neighbours) filled from the
+    # neighbours; every pass's cap is the maximum velocity curve, an upper bound of any law
+    x2 = first[0]
+    filled = np.maximum(x2, np.minimum(np.r_[x2[:1], x2[:-1]], np.r_[x2[1:], x2[-1:]]))
+    x_cap = np.minimum(x_mvc, x_top)
+    if not from_rest:
+        x_cap[0] = x_top[0]
+    sigma0 = np.sqrt(x_cap)
+    sigma = np.sqrt(np.minimum(filled, x_cap))
     best = None
     for k in range(PASSES):
         got = lp.solve(sigma)
@@ -312,6 +335,37 @@ def grid_law(
     if not math.isfinite(c):
         return None
     return best.stretched(c * (1.0 + 1e-4)) if c > 1.0 else best
+
+
+def _velocity_curve(s, d1, d2, lim: MoveLimits, x_top) -> np.ndarray:
+    """The largest x = ṡ² at each node for which some s̈ keeps every acceleration and torque
+    row there (the maximum velocity curve; NODE_SHARE of the limits, as the LP), by bisection
+    on x ∈ [0, x_top] (the rows' feasible x form an interval that contains 0)."""
+    amax = np.broadcast_to(lim.max_acceleration_rad_s2 * NODE_SHARE, d1.shape)
+    cu, cx, lo, hi = [d1], [d2], [-amax], [amax]
+    if lim.torque is not None:
+        ta, tb, lower, upper = lim.torque.at(s)
+        share = NODE_SHARE * TORQUE_CHECK_SHARE
+        cu, cx, lo, hi = cu + [ta], cx + [tb], lo + [share * lower], hi + [share * upper]
+    cu, cx, lo, hi = (np.concatenate(v, axis=1) for v in (cu, cx, lo, hi))  # (n, rows)
+    free = np.abs(cu) < 1e-12
+    safe = np.where(free, 1.0, cu)
+
+    def feasible(x):
+        a, b = (lo - cx * x[:, None]) / safe, (hi - cx * x[:, None]) / safe
+        u_lo = np.where(free, -np.inf, np.minimum(a, b)).max(axis=1)
+        u_hi = np.where(free, np.inf, np.maximum(a, b)).min(axis=1)
+        fixed = np.where(free, (lo <= cx * x[:, None]) & (cx * x[:, None] <= hi), True)
+        return (u_lo <= u_hi) & np.all(fixed, axis=1)
+
+    top = np.minimum(x_top, 1e6)
+    ok_top = feasible(top)
+    x_lo, x_hi = np.zeros_like(top), top.copy()
+    for _ in range(40):
+        mid = 0.5 * (x_lo + x_hi)
+        f = feasible(mid)
+        x_lo, x_hi = np.where(f, mid, x_lo), np.where(f, x_hi, mid)
+    return np.where(ok_top, top, x_hi)
 
 
 def _realise(s, dl, x, u, from_rest: bool) -> GridProfile | None:
@@ -347,9 +401,10 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, spline, lim: MoveLi
 
     Exact q̇ = q′ṡ, q̈ = q′s̈ + q″ṡ², q⃛ = q′s⃛ + 3q″ṡs̈ + q‴ṡ³ on samples at most
     CHECK_STEP_S apart and at every node, each sample below its limit by what the quantity
-    can move before the next sample: the largest sampled derivative of the quantity (joint
-    snap q⁗ = q′s⁗ + 4q″ṡs⃛ + 3q″s̈² + 6q‴ṡ²s̈ + q⁗ṡ⁴ for the jerk) × 1.5 × dt/2 (the 1.5:
-    between samples 0.25 ms apart the snap of these paths changes by far less than half).
+    can move before the next sample (:func:`_slack`: the derivative of the quantity at the
+    sample and its neighbours — joint snap q⁗ = q′s⁗ + 4q″ṡs⃛ + 3q″s̈² + 6q‴ṡ²s̈ + q⁗ṡ⁴ for
+    the jerk — × 1.5 × dt/2; the 1.5: between samples ≤ 0.25 ms apart the derivative of these
+    paths changes by far less than half).
     """
     t_nodes = prof.t_nodes
     parts = []
@@ -357,7 +412,6 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, spline, lim: MoveLi
         m = max(int(math.ceil((t_nodes[i + 1] - t_nodes[i]) / CHECK_STEP_S)), 4)
         parts.append(np.linspace(t_nodes[i], t_nodes[i + 1], m + 1)[:-1])
     t = np.concatenate([*parts, t_nodes[-1:]])
-    dt = float(np.max(np.diff(t)))
     sv, sd, sdd, sddd, sdddd = prof.evaluate(t, snap=True)
     if np.min(sd) < -1e-9 or np.any(np.diff(sv) < -1e-12):
         return math.inf
@@ -373,12 +427,25 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, spline, lim: MoveLi
         + 6.0 * q3 * (sd * sd * sdd)[:, None]
         + q4 * (sd**4)[:, None]
     )
-    slack_j = 0.75 * dt * np.max(np.abs(q4t), axis=0)
+    slack_j = _slack(t, q4t)
     r_j = float(np.max((np.abs(qddd) + slack_j) / lim.max_jerk_rad_s3))
-    slack_a = 0.75 * dt * np.max(np.abs(qddd), axis=0)
+    slack_a = _slack(t, qddd)
     r_a = float(np.max((np.abs(qdd) + slack_a) / lim.max_acceleration_rad_s2))
-    slack_v = 0.75 * dt * np.max(np.abs(qdd), axis=0)
+    slack_v = _slack(t, qdd)
     r_v = float(np.max((np.abs(qd) + slack_v) / lim.max_velocity_rad_s))
     r_t = 0.0 if lim.torque is None else lim.torque.ratio(sv, sd, sdd) / TORQUE_CHECK_SHARE
-    r_p = float(np.max((sd + 0.75 * dt * np.max(np.abs(sdd))) / path.speed_limit(sv)))
+    r_p = float(np.max((sd + _slack(t, sdd[:, None])[:, 0]) / path.speed_limit(sv)))
     return max(r_v, math.sqrt(max(r_a, 0.0)), float(np.cbrt(r_j)), math.sqrt(r_t), r_p) * (1 + 1e-6)
+
+
+def _slack(t: np.ndarray, derivative: np.ndarray) -> np.ndarray:
+    """What a quantity can move between a sample and its neighbours, given its derivative at
+    the samples (shape (n, dof)): the largest |derivative| of the sample and its two
+    neighbours × 1.5 × the longer of its two spacings / 2. Local, so that the short intervals
+    next to a stop, where the snap is large but the samples are dense, do not set the slack
+    of the whole law."""
+    d = np.abs(derivative)
+    near = np.maximum(d, np.maximum(np.r_[d[:1], d[:-1]], np.r_[d[1:], d[-1:]]))
+    gaps = np.diff(t)
+    spacing = np.maximum(np.r_[gaps[:1], gaps], np.r_[gaps, gaps[-1:]])
+    return 0.75 * spacing[:, None] * near
