@@ -22,7 +22,7 @@ import toppra  # noqa: F401  (imported here: its 0.3-1 s would otherwise land in
 
 from robots import load_robot
 from robots.model.kinematics import build_kinematics, solve_ik
-from robots.motion import MotionSettings, planner, start_of_cycle, time_law, topp
+from robots.motion import MotionSettings, start_of_cycle, time_law, topp
 from robots.motion.planner import plan_timeline
 from robots.motion.sampling import sample_timeline
 from robots.rapid import parse_file

@@ -19,8 +19,8 @@ import numpy as np
 from robots import load_robot
 from robots.model.kinematics import build_kinematics
 from robots.motion import frame_matrix, plan_instructions
-from robots.motion.time_law import LAWS_USED
 from robots.motion.frames import robtarget_at
+from robots.motion.time_law import LAWS_USED
 from robots.motion.topp import torque_line_time_bound_s
 from robots.rapid.program import (
     Frame,

@@ -12,11 +12,12 @@ torque bound). The jerk, s⃛ = ṡ·du/ds, gives the joint jerk
     q⃛ = ṡ·(q′·w + 3q″·u + q‴·x),   w = du/ds = (u_{i+1} − u_i)/Δ_i,
 
 which is linear in (x, u) once ṡ is replaced by an upper bound σ ≥ ṡ of it:
-|q′w + 3q″u + q‴x| ≤ j_max/σ together with x ≤ σ² is sufficient (Consolini et al.'s
-pseudo-jerk idea; here the joint jerk itself). Each pass is one LP (HiGHS) maximising
-Σ Δ_i·x_i; σ starts as the second-order optimum (the jerk-free TOPP on the same grid, which
-bounds every jerk-limited law from above) and is then moved towards the last law
-(σ = min(σ_0, GROWTH·ṡ)), keeping the fastest. A start or stop at rest cannot have u linear
+|q′w + 3q″u + q‴x| ≤ j_max/σ together with x ≤ σ² is sufficient. Each pass is one LP
+(HiGHS) maximising Σ Δ_i·x_i/σ_i³ (the time Σ Δ/ṡ to first order); σ starts as the
+jerk-free optimum on TOPP-RA's discretisation of the same grid and is then moved towards
+the last law
+(σ = min(σ_mvc, (1 + GROWTH·DECAY^k)·ṡ), σ_mvc the maximum velocity curve, an upper bound of
+every law), keeping the fastest. A start or stop at rest cannot have u linear
 in s (s̈ ∝ s^{1/3} under constant jerk), so the first and last intervals are pure jerk phases:
 x_1 = 1.5·Δ_0·u_1 (w at node 1 is u_1/(3Δ_0)) and the mirror at the end.
 
@@ -56,9 +57,10 @@ END_GROWTH = 1.25
 #: Share of each limit the LP may use at the nodes [1]: the rest is room for what lies
 #: between nodes in the realised s(t) (the check, not this share, is the guarantee).
 NODE_SHARE = 0.97
-#: Passes after the second-order one and the growth of σ over the last law's ṡ [1]
-#: (choice: measured on the 1.1 m MoveL of scripts/bench_motion_topp.py, the fourth pass
-#: gains < 0.5 %).
+#: Passes after the second-order one, and σ of pass k+1 = (1 + GROWTH·DECAY^k) × ṡ of pass
+#: k [1] (choice: on the 1.1 m MoveL of scripts/bench_motion_topp.py at v2000 the passes give
+#: 1.087, 0.948, 0.909, 0.912, 0.900, 0.900 s; a constant growth of 1.15 stalled at 0.909,
+#: and 12 passes with DECAY 0.7 gave 0.900 again).
 PASSES = 6
 GROWTH = 0.3
 DECAY = 0.5
@@ -136,9 +138,9 @@ class _GridLP:
 
         X, U = 0, nx
         if second_order:
-            # TOPP-RA's discretisation: u constant on each interval, x_{i+1} = x_i + 2Δ_i·u_i,
-            # whose LP optimum is the pointwise largest x (the linear-u dynamics of the jerk
-            # passes would let x saw-tooth down to 0 at a node to stay high at its neighbours)
+            # TOPP-RA's discretisation: u constant on each interval, x_{i+1} = x_i + 2Δ_i·u_i
+            # (the linear-u dynamics of the jerk passes let the Σx optimum saw-tooth x down to
+            # 0 at many nodes; this one does so rarely, and grid_law fills those single nodes)
             i = np.arange(n)
             z = np.zeros((n, 1))
             add([(X + i + 1, 1.0), (X + i, -1.0), (U + i, -2.0 * dl[:, None])], z, z)
@@ -245,7 +247,7 @@ class _GridLP:
         cols = np.arange(nx, dtype=np.int32)
         if sigma is not None:
             # objective: the time Σ Δ/ṡ to first order about ṡ = σ, i.e. maximise Σ Δ·x/σ³
-            # (the second-order pass maximises Σ Δ·x: its optimum is the pointwise largest x)
+            # (the second-order pass maximises Σ Δ·x)
             cost = -self.weight / np.maximum(sigma, 1e-3 * float(np.max(sigma))) ** 3
             h.changeColsCost(nx, cols, cost)
             h.changeColsBounds(nx, cols, np.zeros(nx), np.minimum(self.x_top, sigma * sigma))
