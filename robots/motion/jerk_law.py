@@ -110,7 +110,10 @@ class _GridLP:
     def __init__(
         self, s, d1, d2, d3, lim: MoveLimits, x_top, from_rest: bool, second_order: bool = False
     ) -> None:
-        import highspy  # here: only linear paths need it
+        # SciPy's own HiGHS bindings (those of scipy.optimize.linprog), used directly for the
+        # warm start; not the highspy package, whose libhighs clashes with the HiGHS inside
+        # OR-Tools (loaded first, it made OR-Tools' CP-SAT fail to import)
+        from scipy.optimize._highspy import _core as highspy
 
         n, dof = len(s) - 1, d1.shape[1]
         dl = np.diff(s)
@@ -234,7 +237,7 @@ class _GridLP:
         lp.a_matrix_.start_ = a.indptr
         lp.a_matrix_.index_ = a.indices
         lp.a_matrix_.value_ = a.data
-        h = highspy.Highs()
+        h = highspy._Highs()
         h.setOptionValue("output_flag", False)
         h.setOptionValue("threads", 1)
         h.passModel(lp)
@@ -255,7 +258,8 @@ class _GridLP:
             with np.errstate(divide="ignore"):
                 bound = np.where(sg > 0.0, self.jerk_limit / np.where(sg > 0, sg, 1.0), np.inf)
             bound = np.minimum(bound, self.highspy.kHighsInf)
-            h.changeRowsBounds(len(self.jerk_rows), self.jerk_rows, -bound, bound)
+            for row, b in zip(self.jerk_rows.tolist(), bound.tolist(), strict=True):
+                h.changeRowBounds(row, -b, b)
         h.run()
         if h.getModelStatus() != self.highspy.HighsModelStatus.kOptimal:
             return None
