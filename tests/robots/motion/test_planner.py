@@ -173,9 +173,12 @@ def test_movel_straight_line_and_speed(robot, kin):
     assert traj.duration_s >= np.linalg.norm(b - a) / v
     assert_within_limits(traj, robot)
     # the TCP velocity from Pinocchio is the time derivative of the TCP position (central
-    # differences at 1 kHz: error ~ jerk * dt^2 / 6, well below 1e-5 m/s)
+    # differences at 1 kHz: error <= max|jerk| * dt^2 / 6 per axis, with the TCP jerk from
+    # differences of the exact accelerations, +20 % for its own difference error; a wrong
+    # velocity formula errs by a sizeable part of v)
     fd = np.gradient(traj.tcp_position, traj.dt_s, axis=0)[1:-1]
-    assert np.max(np.abs(fd - traj.tcp_velocity[1:-1])) < 1e-5
+    bound = 1.2 * np.max(np.abs(traj.tcp_jerk), axis=0) * traj.dt_s**2 / 6
+    assert np.all(np.max(np.abs(fd - traj.tcp_velocity[1:-1]), axis=0) <= bound + 1e-9)
 
 
 def test_linear_corner_blends_and_stays_on_lines_outside_the_zone(robot, kin):
@@ -452,13 +455,11 @@ def test_never_faster_than_the_time_optimal_bound(robot, kin, v_tcp):
         math.radians(500.0),
     )
     assert ours >= bound * (1 - 5e-3)
-    # and within 1.15x of it (issue 12). A jerk-limited law pays at least about one ramp
-    # time (acceleration / jerk = 0.15 s, limits.toml) more than the jerk-free bound once it
-    # reaches its acceleration, which the bound does not: measured 1.02 at v200, 1.08 at v500,
-    # 1.21 at v1000 against the bound alone (scripts/bench_motion_topp.py), so the ramp time
-    # is added to the bound; the rest is constant limits per section.
-    ramp = robot.limits.acceleration_ramp_time_s
-    assert ours <= 1.15 * (bound + (ramp if v_tcp >= 1.0 else 0.0))
+    # and within 1.15x of it up to v1000 (issue 12), with the grid law's limits that vary
+    # along the line: measured 1.02 at v200, 1.06 at v500, 1.14 at v1000 (the section law:
+    # 1.02, 1.08, 1.21; scripts/bench_motion_topp.py). Faster moves pay for the jerk ramps
+    # (0.15 s each, limits.toml), which the bound does not have: 1.25 at v2000.
+    assert ours <= 1.15 * bound
 
 
 def test_samples_integrate_consistently_across_hand_overs(robot, kin):
