@@ -305,11 +305,10 @@ def grid_law(
         x_cap = x_top[0]
         x_top[0] = 0.0 if from_rest else min(x_cap, v_start**2)
         x_mvc = _velocity_curve(s, d1, d2, lim, x_top)
-        try:
-            lp2 = _GridLP(s, d1, d2, d3, lim, x_top, from_rest, second_order=True)
-            lp = _GridLP(s, d1, d2, d3, lim, x_top, from_rest)
-        except ImportError:  # a SciPy without its HiGHS bindings: the counted fallback
-            return None
+        # SciPy >= 1.15 has the HiGHS bindings (pyproject.toml); without them this fails loudly
+        # rather than timing every move by the slower section law
+        lp2 = _GridLP(s, d1, d2, d3, lim, x_top, from_rest, second_order=True)
+        lp = _GridLP(s, d1, d2, d3, lim, x_top, from_rest)
         lp.x_cap = lp2.x_cap = x_cap
         if cache is not None:
             cache[key] = (s, dl, x_top, x_mvc, lp2, lp)
