@@ -187,8 +187,8 @@ def run(args: argparse.Namespace) -> int:
             print(
                 f"peak: modelled {result.details['peak_bound_w']:.6g} W"
                 + (f" <= cap {cap:.6g} W" if cap is not None else "")
-                + f" (structure {result.details['peak_structure']}; a station file has no "
-                "robot code to re-run, esig demo re-simulates)"
+                + f" (structure {result.details['peak_structure']}; not re-simulated: "
+                "esig optimize runs no robot code, esig demo re-simulates its cap)"
             )
         if args.gantt:
             print(f"gantt: {args.gantt}")
@@ -241,7 +241,8 @@ def _peak_json(result: OptimizationResult) -> dict:
         "peak_cap_w": result.details["peak_cap_w"],
         "peak_power_w": result.details["peak_bound_w"],
         "peak_power_source": "model: p-hat of each running move + standstill of the others "
-        "(a station file has no robot code to re-run; esig demo re-simulates its cap)",
+        "(esig optimize runs no robot code, and a station file has none; esig demo "
+        "re-simulates its cap)",
         "peak_objective": result.details["peak_objective"],
         "peak_structure": result.details["peak_structure"],
     }

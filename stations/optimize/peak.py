@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import casadi as ca
@@ -437,6 +437,29 @@ def solve_peak(
                 reference=problem.reference,
             )
         )
+        least_w = least.details["peak_bound_w"]
+        if least.status != "error" and least_w <= problem.cap_w:
+            # IPOPT's infeasibility detection is a local test; the least-peak schedule meets
+            # the cap, so the capped problem is feasible and that schedule is one solution of
+            # it (an upper bound on the capped optimum, not proven optimal): returned as such
+            objective, unit = _objective(problem, least.energy_j, least_w)
+            return replace(
+                least,
+                status="limit",
+                message=f"{least.message}; the capped solve reported infeasible, but this "
+                f"least-peak schedule meets the cap {problem.cap_w:.6g} W: a feasible "
+                "schedule, not proven optimal",
+                objective=objective,
+                objective_unit=unit,
+                bound=min(objective, problem.reference.bound)
+                if problem.objective == "energy" and problem.reference is not None
+                else float("-inf"),
+                details={**least.details, "peak_cap_w": problem.cap_w},
+                solve_time_s=time.perf_counter() - t0,
+                bound_source="the uncapped mean optimum's bound (the cap only removes schedules)"
+                if problem.objective == "energy" and problem.reference is not None
+                else "none (the capped solve reported infeasible; a least-peak schedule)",
+            )
         raise PeakCapInfeasible(
             f"peak cap {problem.cap_w:.6g} W is below the smallest achievable bound "
             f"{least.details['peak_bound_w']:.6g} W (structure {problem.structure}, deadline "

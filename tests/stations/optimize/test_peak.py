@@ -12,6 +12,7 @@ from stations.errors import InfeasibleError, StationsError
 from stations.formats.station_file import station_from_dict, station_to_dict
 from stations.model.energy import Exp2Signature
 from stations.model.station import Operation, Station
+from stations.optimize import peak
 from stations.optimize.mean import solve_mean
 from stations.optimize.peak import CAP_MARGIN, PeakModel, modelled_peak_w, solve_peak
 
@@ -125,3 +126,27 @@ def test_fixed_structure_is_a_sound_restriction():
     assert fixed.durations_s["a"] == pytest.approx(d_bind, rel=1e-6)
     assert fixed.energy_j >= exact.energy_j
     assert fixed.bound <= exact.energy_j <= fixed.objective
+
+
+def test_a_false_infeasible_report_returns_the_least_peak_schedule(monkeypatch):
+    # IPOPT's infeasibility test is local: if it calls a capped problem infeasible while the
+    # least-peak schedule meets the cap, that schedule (feasible, not proven optimal) comes back
+    # instead of an error naming a bound below the cap.
+    station = two_robot_station()
+    real = peak.solve_peak_problem
+    calls = []
+
+    def first_call_infeasible(problem, t0=None):
+        calls.append(problem.objective)
+        if len(calls) == 1:
+            raise InfeasibleError("peak: the solver reports the capped problem infeasible")
+        return real(problem, t0)
+
+    monkeypatch.setattr(peak, "solve_peak_problem", first_call_infeasible)
+    result = peak.solve_peak(station, cap_w=2500.0)
+    assert calls == ["energy", "peak"]
+    assert result.status == "limit" and result.check().ok
+    assert modelled_peak_w(station, result.durations_s, result.starts_s) <= 2500.0
+    assert result.objective_unit == "J" and result.objective == result.energy_j
+    # never cheaper than the true capped optimum (same cap, solved without the false report)
+    assert result.energy_j >= real(peak.build_peak(station, cap_w=2500.0)).energy_j * (1 - 1e-9)
