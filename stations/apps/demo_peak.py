@@ -131,8 +131,13 @@ class PeakCapReport:
             within = self.resimulated_peak_w <= self.applied_cap_w
             resim = (
                 f"; re-simulated peak {self.resimulated_peak_w / 1e3:.2f} kW "
-                f"({'within' if within else 'ABOVE'} the cap)"
+                f"({'within' if within else 'ABOVE'} the cap solved, "
+                f"{self.applied_cap_w / 1e3:.2f} kW"
             )
+            if self.applied_cap_w != self.cap_w:
+                target = "within" if self.resimulated_peak_w <= self.cap_w else "above"
+                resim += f"; {target} the {100 * PEAK_CAP_FRACTION:.0f} % target"
+            resim += ")"
         extra = self.extra_energy_j
         return [
             line + f"costs {extra:.1f} J predicted ({100 * extra / self.uncapped_energy_j:.1f} % "
