@@ -33,6 +33,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+# SciPy's own HiGHS bindings (those of scipy.optimize.linprog; SciPy >= 1.15), used directly
+# for the warm start; not the highspy package, whose libhighs clashes with the HiGHS inside
+# OR-Tools (loaded first, it made OR-Tools' CP-SAT fail to import)
+from scipy.optimize._highspy import _core as highspy
 from scipy.sparse import coo_matrix
 
 from robots.motion.grid_profile import GridProfile
@@ -110,10 +115,6 @@ class _GridLP:
     def __init__(
         self, s, d1, d2, d3, lim: MoveLimits, x_top, from_rest: bool, second_order: bool = False
     ) -> None:
-        # SciPy's own HiGHS bindings (those of scipy.optimize.linprog), used directly for the
-        # warm start; not the highspy package, whose libhighs clashes with the HiGHS inside
-        # OR-Tools (loaded first, it made OR-Tools' CP-SAT fail to import)
-        from scipy.optimize._highspy import _core as highspy
 
         n, dof = len(s) - 1, d1.shape[1]
         dl = np.diff(s)
@@ -241,7 +242,7 @@ class _GridLP:
         h.setOptionValue("output_flag", False)
         h.setOptionValue("threads", 1)
         h.passModel(lp)
-        self.highs, self.highspy = h, highspy
+        self.highs = h
 
     def solve(self, sigma: np.ndarray | None):
         """(x, u) of the pass with upper speed bounds σ at the nodes (None: the second-order
@@ -257,11 +258,11 @@ class _GridLP:
             sg = sigma[self.sigma_at]
             with np.errstate(divide="ignore"):
                 bound = np.where(sg > 0.0, self.jerk_limit / np.where(sg > 0, sg, 1.0), np.inf)
-            bound = np.minimum(bound, self.highspy.kHighsInf)
+            bound = np.minimum(bound, highspy.kHighsInf)
             for row, b in zip(self.jerk_rows.tolist(), bound.tolist(), strict=True):
                 h.changeRowBounds(row, -b, b)
         h.run()
-        if h.getModelStatus() != self.highspy.HighsModelStatus.kOptimal:
+        if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
             return None
         z = np.asarray(h.getSolution().col_value)
         return np.maximum(z[:nx], 0.0), z[nx:]
@@ -305,8 +306,6 @@ def grid_law(
         x_cap = x_top[0]
         x_top[0] = 0.0 if from_rest else min(x_cap, v_start**2)
         x_mvc = _velocity_curve(s, d1, d2, lim, x_top)
-        # SciPy >= 1.15 has the HiGHS bindings (pyproject.toml); without them this fails loudly
-        # rather than timing every move by the slower section law
         lp2 = _GridLP(s, d1, d2, d3, lim, x_top, from_rest, second_order=True)
         lp = _GridLP(s, d1, d2, d3, lim, x_top, from_rest)
         lp.x_cap = lp2.x_cap = x_cap
