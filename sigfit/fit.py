@@ -52,6 +52,12 @@ class QualityBar:
             if not getattr(self, name) > 0.0:
                 raise FitError(f"QualityBar.{name} = {getattr(self, name)!r}; must be > 0")
 
+    def passes(self, r2: float, max_rel_error: float) -> bool:
+        """Whether a fit with this R² and largest relative error passes (class docstring)."""
+        return (
+            r2 >= self.min_r2 and max_rel_error <= self.max_rel_error
+        ) or max_rel_error <= self.flat_rel_error
+
 
 @dataclass(frozen=True)
 class FitResult:
@@ -245,7 +251,7 @@ def _judged_fit(psi, d: np.ndarray, energy: np.ndarray, bar: QualityBar, n_start
     r2 = 1.0 - float(np.sum(resid**2)) / ss_tot if ss_tot > 0.0 else float("nan")
     with np.errstate(divide="ignore"):
         max_rel = float(np.max(np.abs(resid) / np.abs(energy)))
-    good = (r2 >= bar.min_r2 and max_rel <= bar.max_rel_error) or max_rel <= bar.flat_rel_error
+    good = bar.passes(r2, max_rel)
     figures = (
         f"R² = {r2:.4f} (bar {bar.min_r2}), RMSE = {rmse:.4g} J, largest relative error "
         f"= {100 * max_rel:.2f} % (bar {100 * bar.max_rel_error:.1f} %), "

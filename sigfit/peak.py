@@ -171,7 +171,7 @@ def fit_peak(
     max_rel = float(np.max(np.abs(residual) / p))
     scale = max(1.0, float(np.max(p / np.maximum(fitted, 1e-300))))
     # As for g: a nearly constant sweep passes on its relative error alone (R² says nothing).
-    good = (r2 >= bar.min_r2 and max_rel <= bar.max_rel_error) or max_rel <= bar.flat_rel_error
+    good = bar.passes(r2, max_rel)
     return PeakPower(
         tuple(float(v) for v in c * scale),
         d_ref,
