@@ -33,8 +33,8 @@ import numpy as np
 from stations.errors import StationsError
 from stations.model.schedule import evaluate_schedule
 from stations.model.station import Station
+from stations.optimize.cpsat import solve_minimum_makespan
 from stations.optimize.makespan import TIME_LIMIT_S as MAKESPAN_TIME_LIMIT_S
-from stations.optimize.makespan import solve_makespan
 from stations.optimize.mean import solve_mean
 from stations.optimize.relaxation import energy_minimising_duration_s
 from stations.optimize.result import OptimizationResult
@@ -124,7 +124,7 @@ def saturation_deadline_s(station: Station, *, time_limit_s: float | None = None
         d_star = energy_minimising_duration_s(op)
         relaxed.append(dataclasses.replace(op, d_min_s=d_star, d_max_s=None, signature=None))
     at_minimum = dataclasses.replace(station, operations=tuple(relaxed))
-    result = solve_makespan(at_minimum, time_limit_s=time_limit_s)
+    result = solve_minimum_makespan(at_minimum, time_limit_s=time_limit_s)
     return float(result.objective)
 
 
@@ -150,7 +150,7 @@ def deadline_front(
         StationsError: bad range; InfeasibleError: a deadline below the minimum makespan.
     """
     t0 = time.perf_counter()
-    fastest = solve_makespan(station, time_limit_s=min(MAKESPAN_TIME_LIMIT_S, time_limit_s))
+    fastest = solve_minimum_makespan(station, time_limit_s=min(MAKESPAN_TIME_LIMIT_S, time_limit_s))
     if fastest.status != "optimal":
         raise StationsError(
             f"station {station.name}: minimum makespan not proven within the limit "

@@ -15,6 +15,7 @@ from collections.abc import Mapping
 from stations.errors import InfeasibleError, SolverSetupError, StationsError
 from stations.model.schedule import evaluate_schedule, zone_orders_from_starts
 from stations.model.station import Station
+from stations.optimize.cpsat import solve_minimum_makespan
 from stations.optimize.energy_problem import (
     EnergyProblem,
     build_energy_problem,
@@ -23,7 +24,6 @@ from stations.optimize.energy_problem import (
     restore_feasibility,
 )
 from stations.optimize.makespan import TIME_LIMIT_S as MAKESPAN_TIME_LIMIT_S
-from stations.optimize.makespan import solve_makespan
 from stations.optimize.outer import solve_mean_outer
 from stations.optimize.result import CHECK_TOLERANCE_S, OptimizationResult
 from stations.optimize.solver_output import captured_solver_output
@@ -71,7 +71,9 @@ def build_mean(
     deadline = station.deadline_s if deadline_s is None else float(deadline_s)
     time_limit_s = TIME_LIMIT_S if time_limit_s is None else float(time_limit_s)
     if fastest is None:
-        fastest = solve_makespan(station, time_limit_s=min(MAKESPAN_TIME_LIMIT_S, time_limit_s))
+        fastest = solve_minimum_makespan(
+            station, time_limit_s=min(MAKESPAN_TIME_LIMIT_S, time_limit_s)
+        )
     if fastest.bound > deadline * (1 + 1e-9):
         what = "minimum" if fastest.status == "optimal" else "proven lower bound on the"
         raise InfeasibleError(

@@ -53,6 +53,7 @@ import numpy as np
 from stations.errors import InfeasibleError, StationsError
 from stations.model.schedule import zone_orders_from_starts
 from stations.model.station import Station
+from stations.optimize.cpsat import solve_minimum_makespan
 from stations.optimize.energy_problem import (
     EnergyProblem,
     build_energy_problem,
@@ -61,7 +62,6 @@ from stations.optimize.energy_problem import (
     restore_feasibility,
 )
 from stations.optimize.makespan import TIME_LIMIT_S as MAKESPAN_TIME_LIMIT_S
-from stations.optimize.makespan import solve_makespan
 from stations.optimize.mean import TIME_LIMIT_S, bonmin_options, solve_mean
 from stations.optimize.result import OptimizationResult
 from stations.optimize.solver_output import captured_solver_output
@@ -251,7 +251,7 @@ def build_peak(
     deadline = station.deadline_s if deadline_s is None else float(deadline_s)
     time_limit_s = TIME_LIMIT_S if time_limit_s is None else float(time_limit_s)
     model = PeakModel.of(station)
-    fastest = solve_makespan(station, time_limit_s=min(MAKESPAN_TIME_LIMIT_S, time_limit_s))
+    fastest = solve_minimum_makespan(station, time_limit_s=min(MAKESPAN_TIME_LIMIT_S, time_limit_s))
     if fastest.bound > deadline * (1 + 1e-9):
         raise InfeasibleError(
             f"deadline {deadline:.6g} s is below the minimum makespan {fastest.bound:.6g} s"

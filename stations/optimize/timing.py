@@ -18,6 +18,7 @@ import numpy as np
 from stations.errors import InfeasibleError
 from stations.model.graph import CycleFound, earliest_starts, predecessor_lists, topological_order
 from stations.model.station import Station
+from stations.optimize.cpsat import solve_minimum_makespan
 from stations.optimize.energy_problem import (
     EnergyProblem,
     box_upper_multipliers,
@@ -27,7 +28,6 @@ from stations.optimize.energy_problem import (
     multipliers,
     restore_feasibility,
 )
-from stations.optimize.makespan import solve_makespan
 from stations.optimize.result import OptimizationResult
 from stations.optimize.solver_output import captured_solver_output
 
@@ -87,7 +87,7 @@ def solve_timing(
     t0 = time.perf_counter()
     note = ""
     if zone_orders is None:
-        fastest = solve_makespan(station, time_limit_s=time_limit_s)
+        fastest = solve_minimum_makespan(station, time_limit_s=time_limit_s)
         zone_orders = dict(fastest.zone_orders)
         note = f"; zone orders of the fastest schedule ({fastest.objective:.6g} s, method makespan)"
     problem = build_timing(station, zone_orders, deadline_s, time_limit_s)
@@ -189,7 +189,7 @@ def _check_orders_meet_deadline(
     dur = station.expected_durations_s()
     fastest_s = float((earliest_starts(order, predecessor_lists(n, arcs), dur) + dur).max())
     if fastest_s > deadline_s * (1 + 1e-9):
-        best = solve_makespan(station, time_limit_s=30.0)
+        best = solve_minimum_makespan(station, time_limit_s=30.0)
         over_all = (
             f"{best.objective:.6g} s" if best.status == "optimal" else f">= {best.bound:.6g} s"
         )
