@@ -158,6 +158,7 @@ def solve_mean(
             deadline,
             time_limit_s=TIME_LIMIT_S if time_limit_s is None else time_limit_s,
             relative_gap=OUTER_APPROXIMATION_GAP,
+            fastest=fastest,
         )
     t0 = time.perf_counter()
     problem = build_mean(

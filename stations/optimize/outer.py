@@ -201,6 +201,7 @@ def solve_mean_outer(
     *,
     time_limit_s: float = 600.0,
     relative_gap: float = RELATIVE_GAP,
+    fastest: OptimizationResult | None = None,
 ) -> OptimizationResult:
     """Method ``mean`` by outer approximation (module docstring).
 
@@ -210,6 +211,8 @@ def solve_mean_outer(
         time_limit_s: wall-time limit of the whole loop [s]; when hit the status is ``limit``
             and the result the best schedule found, with the master's bound.
         relative_gap: stop when (UB − LB) ≤ relative_gap·UB.
+        fastest: the station's minimum-makespan result, when the caller has it already (the
+            warm start's zone orders; default: :func:`minimum_makespan_orders`).
 
     Raises:
         InfeasibleError: the deadline is below the minimum makespan.
@@ -220,7 +223,11 @@ def solve_mean_outer(
     best: OptimizationResult | None = None
     lower, rounds, timed_orders = -math.inf, 0, {}
     proven = False
-    orders = minimum_makespan_orders(station, time_limit_s=WARM_START_SHARE * time_limit_s)
+    orders = (
+        minimum_makespan_orders(station, time_limit_s=WARM_START_SHARE * time_limit_s)
+        if fastest is None
+        else {z: tuple(k) for z, k in fastest.zone_orders.items()}
+    )
     try:
         best = solve_timing(station, orders, deadline)
     except InfeasibleError:  # these orders miss the deadline: the masters will find others
