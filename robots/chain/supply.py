@@ -2,6 +2,21 @@
 
 This module owns :class:`SupplyParameters` (loaded from a robot's ``supply.toml``) and the
 DC-link model that turns the axes' DC-side power into the power drawn from the grid.
+
+Topology: the diode bridge feeds the DC link, which carries the axes' inverters, the
+capacitor and the bleeder. The controller electronics and the brake coils (the
+*auxiliaries*) are fed from the AC input in parallel with the bridge, through the
+controller's own low-voltage supply, not from the DC link: an IRC5 keeps running with its
+drive bus switched off (the CTU-IIG Škoda cell's "bus-power-off" mode draws 172 W,
+``../shared/external/ctu/SkodaRoboticCell-PowerSavingModes.xml``; IRB6640.md: bus power off
+153–195 W), and the UR's ``cabinet_power`` is by its own definition the control box with the
+arm unpowered. The brakes are released by the controller's 24 V supply (the IRC5's power
+supply unit has a brake output; estimated from the product's layout, no shared source). So
+regenerated energy that the other axes do not take stays in the capacitor or is burnt in
+the bleeder; it cannot feed the electronics. The auxiliaries' path is given the bridge's
+efficiency (estimated: ``cabinet_power`` was estimated from input-side standstill figures
+with it, so every standstill input power is what it was when the auxiliaries sat on the DC
+link).
 """
 
 from __future__ import annotations
@@ -107,20 +122,25 @@ class DcLinkTrace:
     """The DC link and the AC input, step by step at the DC-link rate.
 
     Step ``k`` covers [t_k, t_k + step_s); every power is the step's mean, so an energy is
-    ``power.sum() * step_s`` exactly and the balance
+    ``power.sum() * step_s`` exactly and the balances
 
-        E_rectifier = E_axes + E_cabinet + E_brakes + E_bleeder + ½·C·(V_end² − V_start²)
+        E_rectifier = E_axes + E_bleeder + ½·C·(V_end² − V_start²)          (DC link)
+        η·E_ac = E_rectifier + E_cabinet + E_brakes                           (AC input)
 
-    holds to rounding (:meth:`energy_balance_residual_j`).
+    hold to rounding (:meth:`energy_balance_residual_j`): the cabinet electronics and the
+    brakes are fed from the AC input beside the bridge (the module docstring).
 
     Attributes:
         t_s: step start times [s]. Shape (n_steps,).
         step_s: step length h [s].
         axis_power_w: net DC power of all axes (regeneration negative) [W]. Shape (n_steps,).
-        cabinet_power_w: controller electronics [W]. Shape (n_steps,).
-        brake_power_w: holding brakes while released [W]. Shape (n_steps,).
-        rectifier_power_w: DC power out of the diode bridge, never negative [W].
-        ac_power_w: three-phase input power, rectifier / η [W]. Shape (n_steps,).
+        cabinet_power_w: controller electronics, fed from the AC input [W]. Shape (n_steps,).
+        brake_power_w: holding brakes while released, fed from the AC input [W].
+            Shape (n_steps,).
+        rectifier_power_w: DC power out of the diode bridge into the DC link, never
+            negative [W].
+        ac_power_w: three-phase input power, (rectifier + cabinet + brakes) / η [W].
+            Shape (n_steps,).
         bleeder_power_w: power burnt in the brake resistor [W]. Shape (n_steps,).
         bleeder_on: chopper state during the step. Shape (n_steps,).
         voltage_v: DC-link voltage at the step boundaries [V]. Shape (n_steps + 1,).
@@ -154,13 +174,12 @@ class DcLinkTrace:
         return 0.5 * self.capacitance_f * (v1 * v1 - v0 * v0)
 
     def energy_balance_residual_j(self) -> float:
-        """Rectifier energy minus everything it feeds and stores [J] (zero up to rounding)."""
+        """The DC link's balance: rectifier energy minus what the link feeds and stores [J]
+        (zero up to rounding)."""
         e = self.energy_j
         return (
             e(self.rectifier_power_w)
             - e(self.axis_power_w)
-            - e(self.cabinet_power_w)
-            - e(self.brake_power_w)
             - e(self.bleeder_power_w)
             - self.stored_energy_change_j
         )
@@ -209,8 +228,8 @@ def integrate_dc_link(
     Args:
         supply: the cabinet's supply data.
         step_s: step length h [s].
-        load_power_w: everything the DC link feeds, axes (net) + cabinet + brakes [W].
-            Shape (n_steps,).
+        load_power_w: everything the DC link feeds besides the bleeder: the axes' net
+            power [W]. Shape (n_steps,).
         initial_voltage_v: V at t = 0; None: the steady state of the first step's load.
 
     Returns:
@@ -425,9 +444,9 @@ def simulate_supply(
 
     The axis powers arrive at the trajectory rate; they are upsampled by
     :func:`upsample_steps` (linear interpolation, energy-exact), and so is the brakes' power.
-    The cabinet electronics and the released brakes
-    are constant-power loads on the DC link; the diode bridge takes P_ac = P_rect / η from the
-    grid and never returns power.
+    The axes load the DC link; the cabinet electronics and the released brakes are
+    constant-power loads on the AC input beside the bridge (the module docstring). The
+    bridge never returns power: P_ac = (P_rect + P_cabinet + P_brakes) / η.
 
     Args:
         supply: the supply data.
@@ -456,9 +475,7 @@ def simulate_supply(
     # piecewise constant: each interval's mean (the trapezoid) held over its sub-steps
     brakes = np.repeat(0.5 * (brake_samples[:-1] + brake_samples[1:]), sub)
     cabinet = np.full(n_steps, supply.cabinet_power_w)
-    voltage, rect, bleed, on = integrate_dc_link(
-        supply, h, axes + brakes + supply.cabinet_power_w, initial_voltage_v=initial_voltage_v
-    )
+    voltage, rect, bleed, on = integrate_dc_link(supply, h, axes, initial_voltage_v=initial_voltage_v)
     return DcLinkTrace(
         t_s=step_t,
         step_s=h,
@@ -466,7 +483,7 @@ def simulate_supply(
         cabinet_power_w=cabinet,
         brake_power_w=brakes,
         rectifier_power_w=rect,
-        ac_power_w=rect / supply.rectifier_efficiency,
+        ac_power_w=(rect + cabinet + brakes) / supply.rectifier_efficiency,
         bleeder_power_w=bleed,
         bleeder_on=on,
         voltage_v=voltage,

@@ -133,7 +133,11 @@ def _chain_result(
         "brakes": e(s.brake_power_w),
         "bleeder": e(s.bleeder_power_w),
         "dc_link_stored": s.stored_energy_change_j,
-        "rectifier": e(s.ac_power_w) - e(s.rectifier_power_w),
+        # the loss of the bridge and of the auxiliaries' supply beside it (ENERGY.md)
+        "rectifier": e(s.ac_power_w)
+        - e(s.rectifier_power_w)
+        - e(s.cabinet_power_w)
+        - e(s.brake_power_w),
     }
     bleeder = e(s.bleeder_power_w)
     warn = list(warnings)
@@ -217,7 +221,8 @@ class StandstillPower:
 
     Attributes:
         ac_power_w: three-phase input power [W].
-        dc_load_w: everything the DC link feeds [W].
+        dc_load_w: everything the DC link feeds: the axes [W] (the cabinet electronics and
+            the brakes are fed from the AC input beside it, robots.chain.supply).
         axis_power_w: per axis, holding torque only [W]. Shape (n_joints,).
         breakdown_w: cabinet, brakes, copper, inverter, iron, rectifier [W].
         dc_link_voltage_v: the DC-link voltage under this load [V].
@@ -266,8 +271,8 @@ def standstill_power(
     sup = robot.supply
     brakes = float(np.sum(robot.drive.brake_power_w)) if brakes_released else 0.0
     axes = d.dc_power_w[0]
-    dc_load = float(np.sum(axes)) + sup.cabinet_power_w + brakes
-    ac = dc_load / sup.rectifier_efficiency
+    dc_load = float(np.sum(axes))
+    ac = (dc_load + sup.cabinet_power_w + brakes) / sup.rectifier_efficiency
     return StandstillPower(
         ac_power_w=ac,
         dc_load_w=dc_load,
@@ -278,7 +283,7 @@ def standstill_power(
             "copper": float(np.sum(d.copper_loss_w)),
             "inverter": float(np.sum(d.inverter_loss_w)),
             "iron": float(np.sum(d.iron_loss_w)),
-            "rectifier": ac - dc_load,
+            "rectifier": ac - dc_load - sup.cabinet_power_w - brakes,
         },
         dc_link_voltage_v=steady_state_voltage_v(sup, dc_load),
     )

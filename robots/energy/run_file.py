@@ -55,6 +55,13 @@ def write_run_file(record: RunRecord, path: str | Path, **provenance_extra: obje
             _write(s, "bleeder_on", chain.supply.bleeder_on.astype(np.int8), "1")
             _write(
                 s,
+                "auxiliary_power_w",
+                chain.supply.cabinet_power_w + chain.supply.brake_power_w,
+                "W",
+                np.float32,
+            )
+            _write(
+                s,
                 "load_power_w",
                 chain.supply.axis_power_w
                 + chain.supply.cabinet_power_w

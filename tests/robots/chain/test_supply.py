@@ -79,21 +79,28 @@ def test_energy_balance_and_physical_bounds(supply, rng):
     released = t > 0.5
     tr = simulate_supply(supply, t, axes, np.full(6, 15.0), released)
     e_rect = tr.energy_j(tr.rectifier_power_w)
-    # rectifier out = axes + bleeder + cabinet + brakes + Δ½CV², to 0.1 % (it closes to rounding)
+    # the DC link: rectifier out = axes + bleeder + Δ½CV², to 0.1 % (it closes to rounding)
     assert abs(tr.energy_balance_residual_j()) < 1e-3 * e_rect
+    # and independently of the model's own residual: the same balance from the trace's arrays
+    e = tr.energy_j
+    link = e(tr.axis_power_w) + e(tr.bleeder_power_w) + tr.stored_energy_change_j
+    assert e_rect == pytest.approx(link, rel=1e-9, abs=1e-6)
     # the diode bridge never returns power to the grid
     assert tr.rectifier_power_w.min() >= -1e-9
     # voltage: not below the steady state of the largest load, not above the chopper's
     # on-voltage by more than one step of the largest regeneration
-    load = tr.axis_power_w + tr.cabinet_power_w + tr.brake_power_w
+    load = tr.axis_power_w  # the cabinet and the brakes are not on the link
     v_floor = steady_state_voltage_v(supply, float(load.max()))
     overshoot = (
         -load.min() * tr.step_s / (supply.dc_link_capacitance_f * supply.bleeder_on_voltage_v)
     )
     assert tr.voltage_v.min() > v_floor - 1.0
     assert tr.voltage_v.max() <= supply.bleeder_on_voltage_v + overshoot + 1e-9
-    # the AC side is the rectifier's output over its efficiency
-    np.testing.assert_allclose(tr.ac_power_w * supply.rectifier_efficiency, tr.rectifier_power_w)
+    # the AC side: the rectifier's output and the auxiliaries beside it, over the efficiency
+    np.testing.assert_allclose(
+        tr.ac_power_w * supply.rectifier_efficiency,
+        tr.rectifier_power_w + tr.cabinet_power_w + tr.brake_power_w,
+    )
 
 
 def test_bleeder_hysteresis(supply):
@@ -177,10 +184,41 @@ def test_regeneration_is_reused_by_the_other_axes(supply):
     axes[:, 0] = 3000.0  # motoring
     axes[:, 1] = -2000.0  # braking at the same time
     tr = simulate_supply(supply, t, axes, np.full(6, 15.0), np.ones(t.size, dtype=bool))
-    # the bridge only makes up the difference: 1 kW net + cabinet + 90 W of brakes
-    expected = 1000.0 + supply.cabinet_power_w + 90.0
-    np.testing.assert_allclose(tr.rectifier_power_w, expected, rtol=1e-4)
+    # the bridge only makes up the difference, 1 kW net; the grid also feeds the cabinet and
+    # the 90 W of brakes beside it
+    np.testing.assert_allclose(tr.rectifier_power_w, 1000.0, rtol=1e-4)
+    np.testing.assert_allclose(
+        tr.ac_power_w * supply.rectifier_efficiency,
+        1000.0 + supply.cabinet_power_w + 90.0,
+        rtol=1e-4,
+    )
     assert tr.energy_j(tr.bleeder_power_w) == 0.0
+
+
+def test_regeneration_does_not_feed_the_auxiliaries(supply):
+    """The cabinet and the brakes are fed from the AC input (robots.chain.supply): a braking
+    axis with nothing else moving charges the capacitor to the chopper and the bleeder burns
+    the rest, while the grid keeps feeding the auxiliaries."""
+    t = np.arange(0.0, 2.0, 1e-3)
+    axes = np.zeros((t.size, 6))
+    # a long regenerating stretch at twice what the cabinet and the brakes draw: on the link
+    # they would have taken half of it, fed from the AC input they take none
+    axes[:, 1] = -2.0 * (supply.cabinet_power_w + 90.0)
+    tr = simulate_supply(supply, t, axes, np.full(6, 15.0), np.ones(t.size, dtype=bool))
+    e = tr.energy_j
+    regen = -e(tr.axis_power_w)
+    # the link: what the axis returns is stored (V0 → about the chopper's band) or burnt
+    stored_max = 0.5 * supply.dc_link_capacitance_f * (
+        supply.bleeder_on_voltage_v**2 - supply.dc_link_no_load_voltage_v**2
+    )
+    assert e(tr.bleeder_power_w) + tr.stored_energy_change_j == pytest.approx(
+        regen + e(tr.rectifier_power_w), rel=1e-6
+    )
+    assert tr.stored_energy_change_j <= stored_max + 1e-6
+    assert e(tr.bleeder_power_w) > regen - stored_max - 1.0  # 1 J: the rectifier's first steps
+    # the grid still feeds the auxiliaries at their full power throughout
+    aux = supply.cabinet_power_w + 90.0
+    assert np.all(tr.ac_power_w * supply.rectifier_efficiency >= aux * (1 - 1e-9))
 
 
 def test_rectifier_energy_from_the_bridge_current(supply, rng):

@@ -326,10 +326,13 @@ def test_a_weld_standstill_draws_the_servo_holding_power(robot):
     parked_power = standstill_power(robot, q_weld, brakes_released=False)
     for rec, expected in ((held, holding.dc_load_w), (parked, parked_power.dc_load_w)):
         s = rec.chains["simulated"].supply
-        load = s.axis_power_w + s.cabinet_power_w + s.brake_power_w
         # the same drive model on both sides, one at the pose alone: to round-off
-        np.testing.assert_allclose(np.interp(t_weld, s.t_s, load), expected, rtol=1e-9)
-    assert parked_power.dc_load_w == pytest.approx(robot.supply.cabinet_power_w)
+        np.testing.assert_allclose(np.interp(t_weld, s.t_s, s.axis_power_w), expected, rtol=1e-9)
+    # parked: the axes draw nothing, the cabinet is fed beside the link
+    assert parked_power.dc_load_w == pytest.approx(0.0, abs=1e-9)
+    assert parked_power.ac_power_w == pytest.approx(
+        robot.supply.cabinet_power_w / robot.supply.rectifier_efficiency
+    )
     # holding a 150 kg gun at a weld pose costs hundreds of watts over the parked brakes
     assert held.datasets["simulated"].energy_j > parked.datasets["simulated"].energy_j + 300.0
 
