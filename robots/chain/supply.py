@@ -475,7 +475,9 @@ def simulate_supply(
     # piecewise constant: each interval's mean (the trapezoid) held over its sub-steps
     brakes = np.repeat(0.5 * (brake_samples[:-1] + brake_samples[1:]), sub)
     cabinet = np.full(n_steps, supply.cabinet_power_w)
-    voltage, rect, bleed, on = integrate_dc_link(supply, h, axes, initial_voltage_v=initial_voltage_v)
+    voltage, rect, bleed, on = integrate_dc_link(
+        supply, h, axes, initial_voltage_v=initial_voltage_v
+    )
     return DcLinkTrace(
         t_s=step_t,
         step_s=h,

@@ -208,8 +208,10 @@ def test_regeneration_does_not_feed_the_auxiliaries(supply):
     e = tr.energy_j
     regen = -e(tr.axis_power_w)
     # the link: what the axis returns is stored (V0 → about the chopper's band) or burnt
-    stored_max = 0.5 * supply.dc_link_capacitance_f * (
-        supply.bleeder_on_voltage_v**2 - supply.dc_link_no_load_voltage_v**2
+    stored_max = (
+        0.5
+        * supply.dc_link_capacitance_f
+        * (supply.bleeder_on_voltage_v**2 - supply.dc_link_no_load_voltage_v**2)
     )
     assert e(tr.bleeder_power_w) + tr.stored_energy_change_j == pytest.approx(
         regen + e(tr.rectifier_power_w), rel=1e-6
