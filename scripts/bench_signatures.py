@@ -3,15 +3,16 @@
 Prints, in one run:
 - the wall time of the library the demo builds (stations.apps.demo._signatures: every move
   operation of the station's modules, v_tcp and AccSet acc swept, the demo's span, the fitted
-  data set ``simulated`` only), ``--points`` points (12, issue 12), ``--workers`` workers
-  (2). Goal (issue 12): <= 20 s on 2 cores;
+  data set ``simulated`` only), ``--points`` points per parameter (default: the demo's own
+  ``DemoSettings.n_points``, 6, so 12 per operation: issue 12's "12 points" read as the
+  demo builds the library), ``--workers`` workers (2). Goal (issue 12): <= 20 s on 2 cores;
 - beside it, the same library with all three data sets (simulated, torque_based, measured),
   what ``esig signatures`` builds by default;
 - the CPU time of this process and its workers, and the load average before and after each
   run (other work on the cores slows every wall time; a load above the core count means the
   wall times are upper bounds, and CPU / 2 is what 2 idle cores would need at least).
 
-Usage: python scripts/bench_signatures.py [--points 12] [--workers 2] [--station DIR]
+Usage: python scripts/bench_signatures.py [--points N] [--workers 2] [--station DIR]
        [--fitted-only]
 """
 
@@ -34,7 +35,9 @@ def _load() -> str:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--points", type=int, default=12)
+    parser.add_argument(
+        "--points", type=int, default=None, help="per parameter (default: the demo's, 6)"
+    )
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--station", default=str(ROOT / "assets" / "stations" / "station_a"))
     parser.add_argument("--fitted-only", action="store_true", help="skip the three-set run")
@@ -49,6 +52,8 @@ def main() -> int:
     from stations.rapid_io.description import load_station_description
 
     demo = DemoSettings()
+    if args.points is None:
+        args.points = demo.n_points
     description = load_station_description(args.station)
     robots_ops = parse_robot_programs(description)
     placements = {p.name: p for p in description.robots}
@@ -60,8 +65,9 @@ def main() -> int:
     n_ops = sum(len(operations(p)) for progs in by_model.values() for p in progs)
     print(
         f"station {description.name}: {len(robots_ops)} robots, {n_moves} moves, {n_ops} move "
-        f"operations; parameters {', '.join(demo.parameters)}, {args.points} points (the demo's "
-        f"default: {demo.n_points}), span {demo.span}; {args.workers} workers, "
+        f"operations; parameters {', '.join(demo.parameters)}, {args.points} points each "
+        f"({args.points * len(demo.parameters)} per operation; the demo's: {demo.n_points} "
+        f"each), span {demo.span}; {args.workers} workers, "
         f"{os.cpu_count()} CPUs; load average {_load()}"
     )
 
