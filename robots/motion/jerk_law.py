@@ -69,6 +69,12 @@ NODE_SHARE = 0.97
 PASSES = 6
 GROWTH = 0.3
 DECAY = 0.5
+#: Tangents of the retry's outer approximation of the time at a node (:meth:`_GridLP.
+#: _add_outer_time`) and the ratio between their speeds [1] (choice: with ratio √2 the
+#: tangents under-estimate x^(−1/2) between two of them by at most 4.4 %; 11 of them reach
+#: 1/32 of the node's speed bound, where a zero x costs 48 × the node's time at that bound).
+OUTER_TANGENTS = 11
+OUTER_RATIO = math.sqrt(2.0)
 #: Longest sample spacing of the realisation's check [s].
 CHECK_STEP_S = 2.5e-4
 #: 8-point Gauss-Legendre nodes and weights on [-1, 1] of :func:`_realise` (computed once)
@@ -247,17 +253,19 @@ class _GridLP:
         h.passModel(lp)
         self.highs = h
 
-    def solve(self, sigma: np.ndarray | None):
+    def solve(self, sigma: np.ndarray | None, outer: bool = False):
         """(x, u) of the pass with upper speed bounds σ at the nodes (None: the second-order
-        pass, no jerk rows), or None if HiGHS finds no optimum."""
+        pass, no jerk rows), or None if HiGHS finds no optimum. ``outer``: the objective is
+        the time itself, through :meth:`_add_outer_time` (the retry of :func:`grid_law`)."""
         h, nx = self.highs, self.nx
         cols = np.arange(nx, dtype=np.int32)
         if sigma is not None:
             # objective: the time Σ Δ/ṡ to first order about ṡ = σ, i.e. maximise Σ Δ·x/σ³
-            # (the second-order pass maximises Σ Δ·x)
+            # (the second-order pass maximises Σ Δ·x); the outer retry's is on its own columns
             cost = -self.weight / np.maximum(sigma, 1e-3 * float(np.max(sigma))) ** 3
-            h.changeColsCost(nx, cols, cost)
-            h.changeColsBounds(nx, cols, np.zeros(nx), np.minimum(self.x_top, sigma * sigma))
+            h.changeColsCost(nx, cols, np.zeros(nx) if outer else cost)
+            x_upper = np.minimum(self.x_top, sigma * sigma)
+            h.changeColsBounds(nx, cols, np.zeros(nx), x_upper)
             sg = sigma[self.sigma_at]
             with np.errstate(divide="ignore"):
                 bound = np.where(sg > 0.0, self.jerk_limit / np.where(sg > 0, sg, 1.0), np.inf)
@@ -269,11 +277,63 @@ class _GridLP:
             for row, b in zip(rows, bounds, strict=True):
                 h.changeRowBounds(row, -b, b)
             self.jerk_bound = bound
+        if outer:
+            added = self._add_outer_time(np.sqrt(x_upper))
         h.run()
-        if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        ok = h.getModelStatus() == highspy.HighsModelStatus.kOptimal
+        z = np.asarray(h.getSolution().col_value) if ok else None
+        if outer:
+            # back to the LP of the normal passes (a later call of a cached law uses it)
+            h.deleteRows(len(added[1]), added[1])
+            h.deleteCols(len(added[0]), added[0])
+        if z is None:
             return None
-        z = np.asarray(h.getSolution().col_value)
-        return np.maximum(z[:nx], 0.0), z[nx:]
+        return np.maximum(z[:nx], 0.0), z[nx : 2 * nx]
+
+    def _add_outer_time(self, x_root: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Columns t_i and rows that make Σ w_i·t_i an outer approximation of the time
+        Σ w_i/√x_i (w_i the node weights of the first-order objective): at each node with
+        √x_i's upper bound b_i > 0, the tangents of the convex x^(−1/2) at x = β², β = b_i·
+        OUTER_RATIO^(−k), k = 0 … OUTER_TANGENTS − 1,
+
+            t_i ≥ 3/(2β) − x_i/(2β³),   written   x_i + 2β³·t_i ≥ 3β²,
+
+        so that t_i ≤ 1/√x_i wherever x_i ≥ 0 and a zero x_i costs at least 3w_i/(2β_min)
+        (the first-order objective prices it at a finite loss of w_i·x/σ³). Returns the new
+        columns' and rows' indices, to delete after the solve."""
+        h = self.highs
+        nodes = np.flatnonzero(x_root > 0.0)
+        m, k = len(nodes), OUTER_TANGENTS
+        col0, row0 = h.getNumCol(), h.getNumRow()
+        # t_i ≥ 0 (each tangent is positive for x ≤ b_i², the column's range), cost w_i
+        h.addCols(
+            m,
+            self.weight[nodes],
+            np.zeros(m),
+            np.full(m, highspy.kHighsInf),
+            0,
+            np.zeros(m, np.int32),
+            np.zeros(0, np.int32),
+            np.zeros(0),
+        )
+        beta = x_root[nodes][:, None] * OUTER_RATIO ** -np.arange(k)[None, :]  # (m, k)
+        index = np.column_stack([np.repeat(nodes, k), np.repeat(col0 + np.arange(m), k)]).astype(
+            np.int32
+        )
+        value = np.column_stack([np.ones(m * k), 2.0 * beta.ravel() ** 3])
+        h.addRows(
+            m * k,
+            3.0 * beta.ravel() ** 2,
+            np.full(m * k, highspy.kHighsInf),
+            2 * m * k,
+            np.arange(0, 2 * m * k, 2, dtype=np.int32),
+            index.ravel(),
+            value.ravel(),
+        )
+        return (
+            np.arange(col0, col0 + m, dtype=np.int32),
+            np.arange(row0, row0 + m * k, dtype=np.int32),
+        )
 
 
 def grid_law(
@@ -335,21 +395,33 @@ def grid_law(
         x_cap[0] = x_top[0]
     sigma0 = np.sqrt(x_cap)
     sigma = np.sqrt(np.minimum(filled, x_cap))
-    best = None
-    for k in range(PASSES):
-        got = lp.solve(sigma)
-        if got is None:
-            break
-        prof = _realise(s, dl, got[0], got[1], from_rest)
-        if prof is not None and (best is None or prof.duration_s < best.duration_s):
-            best = prof
-        sigma = np.minimum(sigma0, (1.0 + GROWTH * DECAY**k) * np.sqrt(got[0]))
+    best = _passes(lp, sigma, sigma0, s, dl, from_rest, outer=False)
+    if best is None:
+        # every pass's law stopped inside the path (an x = 0 the first-order objective
+        # found cheap, as a saw-tooth in a tight corner): the same passes with the time's
+        # outer approximation as the objective, which prices a stop at its real cost
+        best = _passes(lp, sigma, sigma0, s, dl, from_rest, outer=True)
     if best is None:
         return None
     c = law_stretch(best, path, derivs, spline, lim)
     if not math.isfinite(c):
         return None
     return best.stretched(c * (1.0 + 1e-4)) if c > 1.0 else best
+
+
+def _passes(lp: _GridLP, sigma, sigma0, s, dl, from_rest: bool, outer: bool):
+    """The fastest realisable law of PASSES jerk passes from ``sigma`` (σ of pass k+1 =
+    min(σ_mvc, (1 + GROWTH·DECAY^k)·ṡ of pass k)), or None."""
+    best = None
+    for k in range(PASSES):
+        got = lp.solve(sigma, outer)
+        if got is None:
+            break
+        prof = _realise(s, dl, got[0], got[1], from_rest)
+        if prof is not None and (best is None or prof.duration_s < best.duration_s):
+            best = prof
+        sigma = np.minimum(sigma0, (1.0 + GROWTH * DECAY**k) * np.sqrt(got[0]))
+    return best
 
 
 def _velocity_curve(s, d1, d2, lim: MoveLimits, x_top) -> np.ndarray:
