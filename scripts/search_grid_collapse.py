@@ -13,8 +13,9 @@ crawl that hides the rest). A second family puts a
 short line between two z100 corners: W_i → A_i → A_i + ``short`` · (A_j − A_i)/|A_j − A_i|
 → A_j → W_j for ``short`` in --shorts [m].
 
-Prints each route that falls back (time_law warns MotionFallbackWarning), its duration and
-geometry; then the counts. No randomness: the pairs are taken in file order.
+Prints each route that falls back (time_law warns MotionFallbackWarning) and each on which
+the grid law needed its outer retry (``jerk_law._passes(..., outer=True)``), with its
+duration; then the counts. No randomness: the pairs are taken in file order.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import robots.motion.jerk_law as jerk_law  # noqa: E402
 from robots import load_robot  # noqa: E402
 from robots.errors import MotionFallbackWarning, RobotsError  # noqa: E402
 from robots.model.kinematics import build_kinematics, solve_ik  # noqa: E402
@@ -93,7 +95,16 @@ def main(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     robot0 = load_robot("irb6640")
     kin = build_kinematics(robot0)
-    counts = {"planned": 0, "fallback": 0, "error": 0, "crash": 0}
+    counts = {"planned": 0, "fallback": 0, "retried": 0, "error": 0, "crash": 0}
+    retries = []
+    real_passes = getattr(jerk_law, "_passes", None)
+
+    def counting(*args, **kwargs):
+        retries.append(kwargs.get("outer", False))
+        return real_passes(*args, **kwargs)
+
+    if real_passes is not None:  # (the code before the retry has no _passes)
+        jerk_law._passes = counting
     for mod in args.modules:
         program = parse_file(STATION_A / f"{mod}.mod", vmax_m_s=robot0.max_tcp_speed_m_s)
         moves = program.moves
@@ -106,6 +117,7 @@ def main(argv: list[str]) -> int:
             if args.limit and k >= args.limit:
                 break
             flange = frame_matrix(wi.target.frame) @ np.linalg.inv(frame_matrix(wi.tool.tframe))
+            retries.clear()
             try:
                 q0 = solve_ik(kin, flange, wi.target.conf)
                 with warnings.catch_warnings(record=True) as caught:
@@ -120,6 +132,9 @@ def main(argv: list[str]) -> int:
             fell = [w for w in caught if issubclass(w.category, MotionFallbackWarning)]
             starts = [*tl.entry_starts, tl.t]
             durations = [round(starts[k + 1] - starts[k], 3) for k in range(len(ins))]
+            if any(retries):
+                counts["retried"] += 1
+                print(f"{mod} {label}: outer retry, total {tl.t:.3f} s, per move {durations}")
             if fell:
                 counts["fallback"] += 1
                 print(f"{mod} {label}: FALLBACK total {tl.t:.3f} s, per move {durations}")

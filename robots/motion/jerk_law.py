@@ -291,24 +291,27 @@ class _GridLP:
         return np.maximum(z[:nx], 0.0), z[nx : 2 * nx]
 
     def _add_outer_time(self, x_root: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Columns t_i and rows that make Σ w_i·t_i an outer approximation of the time
+        """Columns and rows that make the objective an outer approximation of the time
         Σ w_i/√x_i (w_i the node weights of the first-order objective): at each node with
-        √x_i's upper bound b_i > 0, the tangents of the convex x^(−1/2) at x = β², β = b_i·
-        OUTER_RATIO^(−k), k = 0 … OUTER_TANGENTS − 1,
+        √x_i's upper bound b_i > 0, a column t_i ≥ 0 and the tangents of the convex x^(−1/2)
+        at x = β², β = ρ·b_i, ρ = OUTER_RATIO^(−k), k = 0 … OUTER_TANGENTS − 1,
 
-            t_i ≥ 3/(2β) − x_i/(2β³),   written   x_i + 2β³·t_i ≥ 3β²,
+            t_i ≥ 3/(2β) − x_i/(2β³),   written   x_i/b_i² + 2ρ³·τ_i ≥ 3ρ²,   τ_i = b_i·t_i,
 
-        so that t_i ≤ 1/√x_i wherever x_i ≥ 0 and a zero x_i costs at least 3w_i/(2β_min)
-        (the first-order objective prices it at a finite loss of w_i·x/σ³). Returns the new
-        columns' and rows' indices, to delete after the solve."""
+        (τ_i of order 1 and coefficients from 1/b_i² and 2ρ³: the unscaled form's β³ fell
+        below HiGHS's 1e-9 drop tolerance where b_i is small, which made the LP infeasible),
+        minimising Σ (w_i/b_i)·τ_i. So t_i ≤ 1/√x_i wherever x_i ≥ 0, and a zero x_i costs
+        at least 3w_i/(2ρ_min·b_i), where the first-order objective prices it at a finite
+        loss of w_i·x/σ³. Returns the new columns' and rows' indices, to delete after the
+        solve."""
         h = self.highs
         nodes = np.flatnonzero(x_root > 0.0)
         m, k = len(nodes), OUTER_TANGENTS
+        b = x_root[nodes]
         col0, row0 = h.getNumCol(), h.getNumRow()
-        # t_i ≥ 0 (each tangent is positive for x ≤ b_i², the column's range), cost w_i
         h.addCols(
             m,
-            self.weight[nodes],
+            self.weight[nodes] / b,
             np.zeros(m),
             np.full(m, highspy.kHighsInf),
             0,
@@ -316,18 +319,16 @@ class _GridLP:
             np.zeros(0, np.int32),
             np.zeros(0),
         )
-        beta = x_root[nodes][:, None] * OUTER_RATIO ** -np.arange(k)[None, :]  # (m, k)
-        index = np.column_stack([np.repeat(nodes, k), np.repeat(col0 + np.arange(m), k)]).astype(
-            np.int32
-        )
-        value = np.column_stack([np.ones(m * k), 2.0 * beta.ravel() ** 3])
+        rho = np.tile(OUTER_RATIO ** -np.arange(k, dtype=float), m)  # (m·k,), node-major
+        index = np.column_stack([np.repeat(nodes, k), np.repeat(col0 + np.arange(m), k)])
+        value = np.column_stack([np.repeat(1.0 / (b * b), k), 2.0 * rho**3])
         h.addRows(
             m * k,
-            3.0 * beta.ravel() ** 2,
+            3.0 * rho**2,
             np.full(m * k, highspy.kHighsInf),
             2 * m * k,
             np.arange(0, 2 * m * k, 2, dtype=np.int32),
-            index.ravel(),
+            index.astype(np.int32).ravel(),
             value.ravel(),
         )
         return (
