@@ -228,4 +228,8 @@ class LinearPath:
             pieces.append(np.linspace(a, b, n + 1))
             if k < len(spans):
                 pieces.append(np.linspace(spans[k][0], spans[k][1], 25)[1:-1])
-        return np.unique(np.concatenate(pieces))
+        knots = np.unique(np.concatenate(pieces))
+        # where two corners touch, the first one's end and the next one's start are the same
+        # point in two roundings (1e-16 m apart): one knot, not two, or the joint spline
+        # through them rings (q‴ ~ 4e7 rad/m³) or its collocation matrix is singular
+        return knots[np.concatenate([[True], np.diff(knots) > 1e-9])]

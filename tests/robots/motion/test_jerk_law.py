@@ -3,34 +3,38 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
 
+import robots.motion.jerk_law as jerk_law
 import robots.motion.time_law as time_law
+import robots.motion.topp as topp
 from robots.errors import MotionFallbackWarning
 from robots.model.dynamic_limits import TORQUE_MARGIN
 from robots.model.dynamics import inverse_dynamics
 from robots.motion import frame_matrix, plan_instructions
 from robots.motion.frames import robtarget_at
 from robots.motion.jerk_law import CHECK_STEP_S, _check_times, law_stretch
+from robots.motion.load import loaded_robot
 from robots.motion.pieces import PathPiece
 from robots.motion.topp import torque_line_time_bound_s
 from robots.rapid.program import MoveInstruction, SourceRef
-from tests.rapid_programs import FINE, GUN, speed, zone
+from tests.rapid_programs import FINE, GUN, robtarget, speed, spot_gun, zone
 
 Q_A = np.radians([0.0, 10.0, -20.0, 0.0, 40.0, 0.0])
 Q_B = np.radians([30.0, 20.0, -10.0, 20.0, 50.0, -30.0])
 Q_C = np.radians([40.0, 5.0, -30.0, 10.0, 60.0, -20.0])
 
 
-def movel(kin, q, v, z=FINE, line=1):
+def movel(kin, q, v, z=FINE, line=1, tool=GUN, target=None):
     return MoveInstruction(
         "MoveL",
-        robtarget_at(kin, q, GUN, f"p{line}"),
+        robtarget_at(kin, q, tool, f"p{line}") if target is None else target,
         speed(v),
         z,
-        GUN,
+        tool,
         None,
         None,
         None,
@@ -38,9 +42,9 @@ def movel(kin, q, v, z=FINE, line=1):
     )
 
 
-def planned_laws(monkeypatch, robot, instructions):
-    """Plan ``instructions`` from rest at Q_A; the grid laws the planner made, with the
-    path, spline, derivatives and limits each was made for."""
+def planned_laws(monkeypatch, robot, instructions, start_q=Q_A):
+    """Plan ``instructions`` from rest at ``start_q``; the grid laws the planner made, with
+    the path, spline, derivatives and limits each was made for."""
     seen = []
     real = time_law.grid_law
 
@@ -50,7 +54,7 @@ def planned_laws(monkeypatch, robot, instructions):
         return law
 
     monkeypatch.setattr(time_law, "grid_law", spy)
-    traj = plan_instructions(instructions, robot, Q_A)
+    traj = plan_instructions(instructions, robot, start_q)
     return traj, seen
 
 
@@ -164,3 +168,88 @@ def test_check_samples_are_those_of_linspace_per_interval(rng):
         ]
         expected = np.concatenate([*parts, t_nodes[-1:]])
         assert np.array_equal(_check_times(t_nodes), expected)
+
+
+#: Station A's gun (scripts/make_station_a.py: TCP 450 mm ahead and 350 mm out of the
+#: flange, 150 kg with its centre of mass 300 mm ahead of the flange).
+STATION_GUN = spot_gun((0.45, 0.0, 0.35), (0.3, 0.0, 0.0))
+#: R1's spot point pR1_G2_W1 of Station A (at joints [35, 45, -20, 25, 55, 40] deg), and the
+#: route that backs the gun out of it by 0.55 m along its electrode axis (R), crosses by the
+#: midpoint V of R and A, and enters R1's next opening pR1_G4_W1 along its axis from 0.55 m
+#: (A), every MoveL at v2500, z100 except the last (fine); base frame, m and (w, x, y, z).
+#: The lines R-V and V-A are 0.199 m long: the z100 zones touch. Found by
+#: scripts/search_grid_collapse.py ("pR1_G2_W1->pR1_G4_W1 back/cross/enter", one of 85
+#: fallbacks among R1's ~500 routes, all with touching corners): the IK knots of two touching
+#: corners had the shared end point twice, 1.1e-16 m apart, the joint spline rang there
+#: (q‴ ~ 4e7 rad/m³), every jerk pass set x = 0 at an interior node, and the section law
+#: gave 10.373 s (with these rounded coordinates it raised "path section too curved").
+Q_SPOT = np.radians([35.0, 45.0, -20.0, 25.0, 55.0, 40.0])
+_OUT = (0.046600993, -0.150539978, -0.966934857, -0.200506970)
+_IN = (0.029522008, -0.136128035, -0.978864255, -0.149741039)
+ROUTE = (
+    ((1.374583391, 1.384538260, 1.306277833), _OUT, zone(100)),
+    ((1.435674442, 1.200066922, 1.265732256), _OUT, zone(100)),
+    ((1.496765493, 1.015595584, 1.225186680), _IN, zone(100)),
+    ((1.487400000, 1.181250000, 0.700810000), _IN, FINE),
+)
+
+
+def topp_reference_s(monkeypatch, path, spline, derivs, lim) -> float:
+    """TOPP-RA's time-optimal duration of the same path without a jerk limit [s], under the
+    whole joint acceleration limits and the whole path torque bound (the grid law keeps 97 %
+    and 99 % of them at its nodes): a jerk-limited law under the same limits cannot be
+    faster, up to TOPP-RA's discretisation. Constant s̈ per grid interval: Δt = 2Δs/(ṡ₀+ṡ₁)."""
+    monkeypatch.setattr(topp, "TOPP_ACCELERATION_SHARE", 1.0)
+    law = topp.topp_law(path, spline, derivs, lim)
+    return float(np.sum(2.0 * np.diff(law.grid) / (law.sd[1:] + law.sd[:-1])))
+
+
+def test_route_with_touching_corners_gets_a_grid_law(monkeypatch, robot, kin):
+    # The back-out / cross / enter route: the grid law (not the section law: no warning, the
+    # count of "grid" grows by this one linear group) keeps every joint's velocity,
+    # acceleration and jerk, the torque bound and the TCP limit on an independent 20 kHz grid
+    # (0.5 %: the path torque coefficients' interpolation between IK knots, as above), and
+    # its duration lies between TOPP-RA's jerk-free optimum of the same path (0.5 %: its
+    # discretisation) and 1.5x it (measured: 1.556 s against 1.103 s, 1.41x: three corners
+    # and the 0.15 s jerk ramps at v2500; the single v2000 line above is at 1.25x).
+    ins = [
+        movel(kin, None, 2.5, z, line=k + 1, tool=STATION_GUN, target=robtarget(p, q, f"p{k}"))
+        for k, (p, q, z) in enumerate(ROUTE)
+    ]
+    before = time_law.LAWS_USED.copy()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MotionFallbackWarning)
+        traj, seen = planned_laws(monkeypatch, robot, ins, Q_SPOT)
+    assert time_law.LAWS_USED["grid"] == before["grid"] + 1
+    assert time_law.LAWS_USED["sections"] == before["sections"]
+    path, spline, derivs, lim, law = seen[-1]
+    assert len(path.radii) == 3 and law is not None
+    assert traj.duration_s == pytest.approx(law.duration_s, abs=1e-3)  # sampled at 1 kHz
+    loaded = loaded_robot(robot, ins)
+    assert dense_ratio(loaded, path, spline, derivs, lim, law) <= 1.0 + 5e-3
+    reference = topp_reference_s(monkeypatch, path, spline, derivs, lim)
+    assert reference * (1 - 5e-3) <= law.duration_s <= 1.5 * reference
+
+
+@pytest.mark.parametrize("v_tcp", [0.5, 2.0])
+def test_outer_retry_alone_keeps_the_limits_and_the_time(monkeypatch, robot, kin, v_tcp):
+    # The retry's passes on a path where the first-order passes succeed (forced here to find
+    # nothing): the law keeps every limit on the independent 20 kHz grid (0.5 %, as above),
+    # and its duration is that of the first-order law (0.1 %; measured: equal to 1e-10 at
+    # both speeds, 2.332 and 0.900 s: the outer objective's first tangent is the first-order
+    # objective at σ, and both LPs end on the same vertex here), so the retry is no slower
+    # where it is not needed.
+    _, seen = planned_laws(monkeypatch, robot, [movel(kin, Q_B, v_tcp)])
+    path, spline, derivs, lim, first_order = seen[-1]
+    real = jerk_law._passes
+    tried = []
+
+    def outer_only(lp, sigma, sigma0, s, dl, from_rest, outer):
+        tried.append(outer)
+        return real(lp, sigma, sigma0, s, dl, from_rest, outer) if outer else None
+
+    monkeypatch.setattr(jerk_law, "_passes", outer_only)
+    retried = jerk_law.grid_law(path, spline, derivs, lim)
+    assert tried == [False, True] and retried is not None
+    assert dense_ratio(robot, path, spline, derivs, lim, retried) <= 1.0 + 5e-3
+    assert retried.duration_s == pytest.approx(first_order.duration_s, rel=1e-3)
