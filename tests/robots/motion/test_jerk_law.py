@@ -14,6 +14,7 @@ import robots.motion.topp as topp
 from robots.errors import MotionFallbackWarning
 from robots.model.dynamic_limits import TORQUE_MARGIN
 from robots.model.dynamics import inverse_dynamics
+from robots.model.kinematics import solve_ik
 from robots.motion import frame_matrix, plan_instructions
 from robots.motion.frames import robtarget_at
 from robots.motion.jerk_law import CHECK_STEP_S, _check_times, law_stretch
@@ -253,3 +254,61 @@ def test_outer_retry_alone_keeps_the_limits_and_the_time(monkeypatch, robot, kin
     assert tried == [False, True] and retried is not None
     assert dense_ratio(robot, path, spline, derivs, lim, retried) <= 1.0 + 5e-3
     assert retried.duration_s == pytest.approx(first_order.duration_s, rel=1e-3)
+
+
+#: A second route of scripts/search_grid_collapse.py from the same spot ("pR1_G2_W1->
+#: pR1_G7_W1 short 0.05 m", exact floats of its output): back out 0.55 m (A_i), a 0.05 m line
+#: (B: the z100 corners at both ends touch), 2.29 m across to 0.55 m out of pR1_G7_W1 (A_j,
+#: another configuration), and in. Here every first-order jerk pass stops at an interior
+#: node of the first corners (x = 0), with the knots right.
+_ACROSS = (0.1901340931514684, -0.08637304231632313, 0.9548034677822035, -0.21151610362705248)
+SHORT_LINE_ROUTE = (
+    ((1.374583390725709, 1.3845382597836688, 1.3062778325256978), _OUT, (0, 0, 0, 0)),
+    ((1.3801179926111378, 1.3351531077376848, 1.311798243684738), _OUT, (0, 0, 0, 0)),
+    ((1.6251690210608092, -0.8514327659225236, 1.5562209609806887), _ACROSS, (-1, -1, -1, 0)),
+    ((1.84496, -1.05552, 1.0952), _ACROSS, (-1, -1, -1, 0)),
+)
+#: pR1_G2_W1 as r1.mod writes it, where the route starts at rest.
+SPOT_G2_W1 = ((1.35822, 1.60552, 0.80289), _OUT)
+
+
+def test_short_line_route_needs_the_outer_retry(monkeypatch, robot, kin):
+    # The case the outer retry is for: the first-order passes find no law (each stops inside
+    # the path), the retry does; the law keeps every limit on the independent 20 kHz grid
+    # (0.5 %, as above) and lies between TOPP-RA's jerk-free optimum (0.5 %) and 1.5x it
+    # (measured: 2.501 s against 1.872 s, 1.34x). Without the retry the section law timed
+    # it: 3.057 s (3.041 s before the knots were right).
+    ins = [
+        movel(
+            kin,
+            None,
+            2.5,
+            zone(100) if k < 3 else FINE,
+            line=k + 1,
+            tool=STATION_GUN,
+            target=robtarget(p, q, f"p{k}", conf),
+        )
+        for k, (p, q, conf) in enumerate(SHORT_LINE_ROUTE)
+    ]
+    spot = frame_matrix(robtarget(*SPOT_G2_W1).frame) @ np.linalg.inv(
+        frame_matrix(STATION_GUN.tframe)
+    )
+    start = solve_ik(kin, spot, (0, 0, 0, 0))
+    real, tried = jerk_law._passes, []
+
+    def spy(*args, **kwargs):
+        best = real(*args, **kwargs)
+        tried.append((kwargs["outer"], best is not None))
+        return best
+
+    monkeypatch.setattr(jerk_law, "_passes", spy)
+    grid = time_law.LAWS_USED["grid"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MotionFallbackWarning)
+        _, seen = planned_laws(monkeypatch, robot, ins, start)
+    assert tried == [(False, False), (True, True)]
+    assert time_law.LAWS_USED["grid"] == grid + 1
+    path, spline, derivs, lim, law = seen[-1]
+    assert dense_ratio(loaded_robot(robot, ins), path, spline, derivs, lim, law) <= 1.0 + 5e-3
+    reference = topp_reference_s(monkeypatch, path, spline, derivs, lim)
+    assert reference * (1 - 5e-3) <= law.duration_s <= 1.5 * reference
