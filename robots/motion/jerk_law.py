@@ -396,18 +396,18 @@ def grid_law(
         x_cap[0] = x_top[0]
     sigma0 = np.sqrt(x_cap)
     sigma = np.sqrt(np.minimum(filled, x_cap))
-    best = _passes(lp, sigma, sigma0, s, dl, from_rest, outer=False)
-    if best is None:
-        # every pass's law stopped inside the path (an x = 0 the first-order objective
-        # found cheap, as a saw-tooth in a tight corner): the same passes with the time's
-        # outer approximation as the objective, which prices a stop at its real cost
-        best = _passes(lp, sigma, sigma0, s, dl, from_rest, outer=True)
-    if best is None:
-        return None
-    c = law_stretch(best, path, derivs, spline, lim)
-    if not math.isfinite(c):
-        return None
-    return best.stretched(c * (1.0 + 1e-4)) if c > 1.0 else best
+    for outer in (False, True):
+        # the retry (outer): no pass gave a law that passes the check, because every one
+        # stopped inside the path (an x = 0 the first-order objective found cheap, as a
+        # saw-tooth in a tight corner); the same passes with the time's outer approximation
+        # as the objective, which prices a stop at its real cost
+        best = _passes(lp, sigma, sigma0, s, dl, from_rest, outer=outer)
+        if best is None:
+            continue
+        c = law_stretch(best, path, derivs, spline, lim)
+        if math.isfinite(c):
+            return best.stretched(c * (1.0 + 1e-4)) if c > 1.0 else best
+    return None
 
 
 def _passes(lp: _GridLP, sigma, sigma0, s, dl, from_rest: bool, outer: bool):
