@@ -21,6 +21,12 @@ every law), keeping the fastest. A start or stop at rest cannot have u linear
 in s (s̈ ∝ s^{1/3} under constant jerk), so the first and last intervals are pure jerk phases:
 x_1 = 1.5·Δ_0·u_1 (w at node 1 is u_1/(3Δ_0)) and the mirror at the end.
 
+Where no pass gives a law that passes the check (each stopped inside the path: a zero x
+costs a finite loss w·x/σ³ in the first-order objective, while the true time Δ/√x is
+infinite), the passes run again with the objective an outer approximation of the time
+itself (:meth:`_GridLP._add_outer_time`: its tangents at ṡ = σ·√2^(−k)), built for that
+retry only; where the first-order passes succeed nothing changes.
+
 The law is realised in time by :class:`robots.motion.grid_profile.GridProfile` (interval
 durations ∫ds/ṡ), and that realisation, not the LP, is what is checked: on samples at most
 0.25 ms apart every joint's velocity, acceleration and jerk, the torque bound and the TCP
