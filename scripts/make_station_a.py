@@ -1,8 +1,8 @@
 """Write Station A: four IRB 6640 spot-welding robots around a car body (thesis §4.1, Fig. 4.1).
 
 Every target is made by forward kinematics from a joint configuration (weld and via points
-chosen, approach and retract points solved by closed-form IK for a pose backed off along the
-electrode axis), so it is reachable and its confdata is right by construction; the script
+chosen, approach, retract and entry points solved by closed-form IK for a pose backed off along
+the electrode axis), so it is reachable and its confdata is right by construction; the script
 then parses the written modules back and checks every robtarget with the inverse kinematics
 (same joints within 1e-3 rad).
 
@@ -85,6 +85,11 @@ class RobotPlan:
     home_deg: tuple[float, ...]
     groups: tuple[Group, ...]
     allocate_after_flyby: bool = False  # AllocateZone after the first fly-by point (read ahead)
+    # Reach-in distance [m]: when set, the gun leaves every group this far back along the
+    # electrode axis (instead of RETRACT_OFFSET_M) and enters the next group from an entry
+    # point this far in front of its first spot, so it crosses between the body's openings
+    # clear of the flanges (None: Station B's cell, retract only).
+    reach_in_m: float | None = None
 
 
 def _mirror(q: tuple[float, ...]) -> tuple[float, ...]:
@@ -151,24 +156,52 @@ _Z1 = (0, 0, -5.0, 0, 0, 0)  # down a pillar: axis 3 steps [deg]
 _M = _mirror
 _MX1 = _mirror(_X1)
 
-# R1 and R2 (front) weld the most and are near-critical; R3 less and R4 least, so the slack
-# is spread unevenly as in thesis Fig. 4.1. R1 takes Z1 early and Z3 late; R2 takes Z4 early
-# and Z1 last; R3 takes Z3 first, R4 takes Z4 last, so the front robots rarely wait.
+# Weld locations added for the regenerated Station A (issue 12), R1's base frame [deg]: the
+# far end of a front robot's reach along the body, where it meets the rear robot at the
+# B-pillar (zone Z3: the roof rail over the B-pillar and the sill under it), the roof rail
+# over the front door, and the floor's seat cross member, reached through the door opening.
+_ROOF_OVER_BPILLAR = (-40.0, 15.0, -30.0, 10.0, 60.0, 20.0)
+_SILL_UNDER_BPILLAR = (-40.0, 45.0, -20.0, 10.0, 55.0, 15.0)
+_ROOF_OVER_DOOR = (-20.0, 15.0, -30.0, 10.0, 60.0, 20.0)
+_FLOOR = (-20.0, 45.0, -20.0, 10.0, 55.0, 15.0)
+
+# Reach-in distance of Station A's robots [m], estimated: a 150 kg C-gun's open jaw is about
+# 0.3 m deep, and it must back out of a flange by that plus the flange's own height (0.1-0.2 m)
+# and a clearance before it can turn towards the next opening of the body.
+REACH_IN_M = 0.55
+
+# The plans. Thesis §4.1 (L313, Fig. 4.1): a cycle of about one minute and about 20
+# operations per robot, so about 4.6 s per move between welds of 1.4 s: a robot's welds lie
+# far apart, not in short runs along one flange. Each robot here welds one spot (two on the
+# B-pillar) at each of several locations spread over its whole reach (both ends along the
+# body, roof rail and header as well as sill and floor), visited so that consecutive
+# locations are far apart (high after low, front after rear), as a respot sequence that
+# shares the body with three other robots does; the gun reaches in and out of every
+# location (REACH_IN_M). R1 and R2 (front) weld 13 spots each and are near-critical; R3 and
+# R4 (rear) weld 9 and 8 over the same spread, so they have much slack but long, fast moves
+# (Fig. 4.1). Every location near a B-pillar (roof rail, pillar, sill) lies in that side's
+# B-pillar zone, held for the whole run of such locations; R1 takes Z1 early and Z3 last, R2
+# Z4 early and Z1 last, R3 Z3 first, R4 Z4 last, so the front robots rarely wait.
+_R = (0, 0, 5.0, 0, 0, 0)  # up a pillar: axis 3 steps [deg]
 PLANS = (
     RobotPlan(
         "R1",
         (1.2, 2.4),
         -90.0,
         _HOME,
-        _route(
-            ("left front door sill", _SILL, _X1, 2, 1, None),
-            ("left front wheel house", _WHEEL_HOUSE, _X1, 1, 1, None),
-            ("front cross member, left half", _FRONT, _X1, 2, 2, "Z1"),
-            ("left hinge pillar", _HINGE_PILLAR, _X1, 1, 3, None),
-            ("left A-pillar / roof rail", _ROOF, _X1, 2, 3, None),
+        reach_in_m=REACH_IN_M,
+        groups=_route(
+            ("left front door sill", _SILL, _X1, 1, 1, None),
             ("left roof front header", _HEADER, _X1, 1, 2, None),
+            ("left front floor, seat cross member", _FLOOR, _X1, 1, 1, None),
+            ("left A-pillar / roof rail", _ROOF, _X1, 1, 3, None),
+            ("left rocker panel", _REAR_SILL, _X1, 1, 1, None),
+            ("front cross member, left half", _FRONT, _X1, 2, 2, "Z1"),
+            ("left roof rail over the front door", _ROOF_OVER_DOOR, _X1, 1, 3, None),
+            ("left hinge pillar", _HINGE_PILLAR, _X1, 1, 3, None),
+            ("left roof rail over the B-pillar", _ROOF_OVER_BPILLAR, _X1, 1, 3, "Z3"),
             ("left B-pillar, upper", _BPILLAR, _Z1, 2, 4, "Z3"),
-            ("left rocker panel", _REAR_SILL, (-6.0, 0, 0, 0, 0, 0), 1, 1, None),
+            ("left sill under the B-pillar", _SILL_UNDER_BPILLAR, _X1, 1, 1, "Z3"),
         ),
     ),
     RobotPlan(
@@ -176,14 +209,18 @@ PLANS = (
         (1.2, -2.4),
         90.0,
         _HOME,
-        _route(
-            ("right front door sill", _M(_SILL), _MX1, 2, 1, None),
+        reach_in_m=REACH_IN_M,
+        groups=_route(
+            ("right front door sill", _M(_SILL), _MX1, 1, 1, None),
+            ("right sill under the B-pillar", _M(_SILL_UNDER_BPILLAR), _MX1, 1, 1, "Z4"),
             ("right B-pillar, upper", _M(_BPILLAR), _Z1, 2, 4, "Z4"),
-            ("right rocker panel", _M(_REAR_SILL), _X1, 1, 1, None),
+            ("right roof rail over the B-pillar", _M(_ROOF_OVER_BPILLAR), _MX1, 1, 3, "Z4"),
             ("right hinge pillar", _M(_HINGE_PILLAR), _MX1, 1, 3, None),
-            ("right A-pillar / roof rail", _M(_ROOF), _MX1, 2, 3, None),
+            ("right roof rail over the front door", _M(_ROOF_OVER_DOOR), _MX1, 1, 3, None),
+            ("right rocker panel", _M(_REAR_SILL), _MX1, 1, 1, None),
             ("right roof front header", _M(_HEADER), _MX1, 1, 2, None),
-            ("right front wheel house", _M(_WHEEL_HOUSE), _MX1, 1, 1, None),
+            ("right front floor, seat cross member", _M(_FLOOR), _MX1, 1, 1, None),
+            ("right A-pillar / roof rail", _M(_ROOF), _MX1, 1, 3, None),
             ("front cross member, right half", _M(_FRONT), _MX1, 2, 2, "Z1"),
         ),
         allocate_after_flyby=True,
@@ -193,13 +230,16 @@ PLANS = (
         (-1.2, 2.4),
         -90.0,
         _HOME,
-        _route(
-            ("left B-pillar, lower", _M(_BPILLAR), (0, 0, 5.0, 0, 0, 0), 2, 4, "Z3"),
-            ("left rear door sill", _M(_REAR_SILL), _MX1, 2, 1, None),
-            ("rear cross member, left half", _M(_FRONT), _MX1, 2, 2, "Z2"),
-            ("left C-pillar / roof rail", _M(_ROOF), _MX1, 2, 3, None),
-            ("left rear wheel house", _M(_WHEEL_HOUSE), _MX1, 1, 1, None),
+        reach_in_m=REACH_IN_M,
+        groups=_route(
+            ("left sill under the B-pillar", _M(_SILL_UNDER_BPILLAR), _MX1, 1, 1, "Z3"),
+            ("left B-pillar, lower", _M(_BPILLAR), _R, 2, 4, "Z3"),
+            ("left roof rail over the B-pillar", _M(_ROOF_OVER_BPILLAR), _MX1, 1, 3, "Z3"),
+            ("left rear door sill", _M(_SILL), _MX1, 1, 1, None),
+            ("left roof rear header", _M(_HEADER), _MX1, 1, 2, None),
             ("left rear quarter panel", _M(_HINGE_PILLAR), _MX1, 1, 3, None),
+            ("left rear floor, seat cross member", _M(_FLOOR), _MX1, 1, 1, None),
+            ("rear cross member, left half", _M(_FRONT), _MX1, 1, 2, "Z2"),
         ),
     ),
     RobotPlan(
@@ -207,12 +247,15 @@ PLANS = (
         (-1.2, -2.4),
         90.0,
         _HOME,
-        _route(
-            ("right rear door sill", _M(_REAR_SILL), _X1, 2, 1, None),
-            ("rear cross member, right half", _FRONT, _X1, 2, 2, "Z2"),
-            ("right rear wheel house", _WHEEL_HOUSE, _X1, 1, 1, None),
-            ("right C-pillar / roof rail", _ROOF, _X1, 2, 3, None),
-            ("right B-pillar, lower", _BPILLAR, (0, 0, 4.0, 0, 0, 0), 2, 4, "Z4"),
+        reach_in_m=REACH_IN_M,
+        groups=_route(
+            ("right rear door sill", _SILL, _X1, 1, 1, None),
+            ("right C-pillar / roof rail", _ROOF, _X1, 1, 3, None),
+            ("rear cross member, right half", _FRONT, _X1, 1, 2, "Z2"),
+            ("right roof rear header", _HEADER, _X1, 1, 2, None),
+            ("right rear quarter panel", _HINGE_PILLAR, _X1, 1, 3, None),
+            ("right roof rail over the B-pillar", _ROOF_OVER_BPILLAR, _X1, 1, 3, "Z4"),
+            ("right B-pillar, lower", _BPILLAR, _R, 2, 4, "Z4"),
         ),
         allocate_after_flyby=True,
     ),
@@ -221,8 +264,8 @@ PLANS = (
 ZONES = {
     "Z1": "front end: the front cross member, reached by R1 and R2",
     "Z2": "rear end: the rear cross member, reached by R3 and R4",
-    "Z3": "left B-pillar, where R1 and R3 meet",
-    "Z4": "right B-pillar, where R2 and R4 meet",
+    "Z3": "left B-pillar, roof rail to sill, where R1 and R3 meet",
+    "Z4": "right B-pillar, roof rail to sill, where R2 and R4 meet",
 }
 
 
@@ -258,7 +301,7 @@ def cell_from_base(plan: RobotPlan, p_base: np.ndarray) -> np.ndarray:
 class Point:
     name: str
     q_deg: tuple[float, ...]
-    role: str  # "approach", "weld", "retract", "via"
+    role: str  # "approach", "weld", "retract", "via", "entry"
     group: Group | None = None
 
 
@@ -276,11 +319,15 @@ def backed_off(robot, q_deg: tuple[float, ...], distance_m: float) -> tuple[floa
 
 
 def points_of(plan: RobotPlan, robot) -> list[tuple[Group, list[Point], list[Point], Point]]:
-    """Per group: its via points, its (approach, weld) pairs in order, and its retract point."""
+    """Per group: its via (and entry) points, its (approach, weld) pairs in order, and its
+    retract point."""
     out = []
     for g_index, g in enumerate(plan.groups, start=1):
         tag = f"p{plan.name}_G{g_index}"
         vias = [Point(f"{tag}_V{k + 1}", v, "via", g) for k, v in enumerate(g.vias_deg)]
+        if plan.reach_in_m is not None:
+            entry = backed_off(robot, g.center_deg, plan.reach_in_m)
+            vias.append(Point(f"{tag}_E", entry, "entry", g))
         pairs = []
         for k in range(g.n_welds):
             q_weld = _add(g.center_deg, g.step_deg, k)
@@ -290,7 +337,8 @@ def points_of(plan: RobotPlan, robot) -> list[tuple[Group, list[Point], list[Poi
             )
             pairs += [approach, weld]
         last = pairs[-1].q_deg
-        retract = Point(f"{tag}_R", backed_off(robot, last, RETRACT_OFFSET_M), "retract", g)
+        out_m = RETRACT_OFFSET_M if plan.reach_in_m is None else plan.reach_in_m
+        retract = Point(f"{tag}_R", backed_off(robot, last, out_m), "retract", g)
         out.append((g, vias, pairs, retract))
     return out
 
@@ -397,24 +445,28 @@ def module_text(plan: RobotPlan, robot, kin, signals: bool = False) -> tuple[str
     groups = points_of(plan, robot)
     body.append("    PROC main()")
     air = f"{SPEED_AIR}, {ZONE_AIR}, tGun"
+    zone_of = [g.zone for g, *_ in groups] + [None]
     for k, (g, vias, pairs, _) in enumerate(groups):
+        # A run of consecutive groups in one zone holds it throughout: taken before the
+        # first, freed after the last (one zone block, not one per group).
+        take = g.zone if g.zone and (k == 0 or zone_of[k - 1] != g.zone) else None
         body.append(f"        ! --- {g.label}" + (f" (zone {g.zone})" if g.zone else ""))
-        if g.zone and not plan.allocate_after_flyby:
-            body += take_zone(plan, g.zone, signals)
+        if take and not plan.allocate_after_flyby:
+            body += take_zone(plan, take, signals)
         # Out of the previous group's flange, through the via points, to the first approach.
         fly_by = ([groups[k - 1][3]] if k > 0 else []) + vias
         for n, p in enumerate(fly_by):
             body.append(f"        MoveL {target(p)}, {air};")
-            if n == 0 and g.zone and plan.allocate_after_flyby:
+            if n == 0 and take and plan.allocate_after_flyby:
                 # Read ahead: executes when this move operation starts (stations/rapid_io).
-                body += take_zone(plan, g.zone, signals)
+                body += take_zone(plan, take, signals)
         for n in range(0, len(pairs), 2):
             approach, weld = pairs[n], pairs[n + 1]
             body.append(f"        MoveL {target(approach)}, {air};")
-            if n == 0 and not fly_by and g.zone and plan.allocate_after_flyby:
-                body += take_zone(plan, g.zone, signals)
+            if n == 0 and not fly_by and take and plan.allocate_after_flyby:
+                body += take_zone(plan, take, signals)
             body.append(f"        SpotL {target(weld)}, {SPEED_WELD}, spot{g.prog_no}, tGun;")
-        if g.zone:
+        if g.zone and zone_of[k + 1] != g.zone:
             # After the last weld (a stop point), as in the thesis' example program.
             body += free_zone(plan, g.zone, signals)
     body.append(f"        MoveL {target(groups[-1][3])}, {air};")
@@ -541,8 +593,9 @@ def readme_text(all_records: dict[str, list[dict]]) -> str:
     lines += [
         "",
         "Every robot faces the car (its base x axis points at the car's centre line). R1 and R2",
-        "weld the most and are near-critical; R3 less and R4 least, so the slack is spread",
-        "unevenly, as in thesis Fig. 4.1 (two robots with little slack, two with much).",
+        "(13 spots each) are near-critical; R3 and R4 (9 and 8 spots at locations spread as",
+        "widely) end long before them, so the slack is spread unevenly, as in thesis Fig. 4.1",
+        "(two robots with little slack, two with much).",
         "",
         "## Shared zones",
         "",
@@ -559,18 +612,23 @@ def readme_text(all_records: dict[str, list[dict]]) -> str:
         "point); R2 and R4 allocate after the first fly-by point of the move into the zone, which",
         "the controller reads ahead: the zone is then taken when that move operation starts.",
         "Every robot releases right after its last weld in the zone (a stop point), as in the",
-        "thesis' example program (L125-L132); see `stations/rapid_io/segment.py`.",
+        "thesis' example program (L125-L132); see `stations/rapid_io/segment.py`. Consecutive",
+        "locations in one zone are one zone block (taken before the first, freed after the last).",
         "",
         "## Operations and timing",
         "",
-        "Speed and zone data as in the thesis' example program (L125-L132). Into a weld group:",
-        "`MoveL` out of the previous flange to the retract point "
-        f"({RETRACT_OFFSET_M:g} m back along the electrode axis, the TCP's z), `MoveL` to the",
-        "via point (the joint midpoint of the two locations with axes 2 and 3 moved by",
-        f"{VIA_BACK_DEG} deg: out of one opening of the body before crossing to the next),",
-        f"`MoveL` to the approach point ({APPROACH_OFFSET_M:g} m off the spot along the electrode",
-        f"axis), all {SPEED_AIR} {ZONE_AIR}, then `SpotL` onto the spot at {SPEED_WELD}. The next",
-        "spot of the group: `MoveL` to its approach point, `SpotL`.",
+        "Speed and zone data as in the thesis' example program (L125-L132). Into a weld location:",
+        "`MoveL` out of the previous flange to its retract point "
+        f"({REACH_IN_M:g} m back along the electrode axis, the TCP's z: the gun's jaw clears the",
+        "flange), `MoveL` to the via point (the joint midpoint of the two locations with axes 2",
+        f"and 3 moved by {VIA_BACK_DEG} deg: out of one opening of the body before crossing to",
+        f"the next), `MoveL` to the entry point ({REACH_IN_M:g} m in front of the next spot along",
+        "its electrode axis), `MoveL` to the approach point "
+        f"({APPROACH_OFFSET_M:g} m off the spot), all {SPEED_AIR} {ZONE_AIR}, then `SpotL` onto",
+        f"the spot at {SPEED_WELD}. The next spot of the same location (the B-pillars and the",
+        "cross members have two): `MoveL` to its approach point, `SpotL`. Consecutive locations",
+        "lie far apart (about 4.6 s per move operation in the thesis' one-minute cycle of about",
+        "20 operations per robot, L313, Fig. 4.1).",
         "The cycle ends with `MoveL` to the last retract point and `MoveAbsJ jHome` (fine), from",
         "where the next cycle starts. A move operation runs from one stop point to the next;",
         "every SpotL's weld is a process operation (so a robot with n welds has 2n + 1",

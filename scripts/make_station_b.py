@@ -6,7 +6,9 @@ is near-critical — less slack than Station A, whose R3 and R4 finish 11 and 16
 
 Station A's geometry and writer are reused (``scripts/make_station_a.py``: targets by forward
 kinematics from joint configurations, confdata by construction, every robtarget checked by
-the inverse kinematics after writing). What differs, a design choice written here once and
+the inverse kinematics after writing), on Station A's plans as they were before its
+regeneration for issue 12 (:data:`BASE_PLANS`, kept here so that Station B stays as it was
+swept; "Station A" below means that cell). What differs, a design choice written here once and
 made before any optimisation run:
 
 - R1 and R2 (front) keep Station A's 12 welds each; R3 welds 11 and R4 13 (Station A: 10 and
@@ -48,14 +50,88 @@ import make_station_a as a
 #: (U(1.25, 1.55) s, thesis §4.2) centred on the timer program's weld time.
 WELD_SPREAD = {"dist": "uniform", "low": -0.15, "high": 0.15}
 
-#: Welds per group of R3 and R4, in Station A's group order (R1 and R2 unchanged).
+#: Welds per group of R3 and R4, in BASE_PLANS' group order (R1 and R2 unchanged).
 N_WELDS = {"R3": (2, 2, 3, 2, 1, 1), "R4": (3, 3, 2, 3, 2)}
 
 
+#: The cell Station B was derived from: Station A's plans as they were before its regeneration
+#: for the torque-limited motion (issue 12; a 43.4 s cycle on the MoveL grid law, 19-25
+#: operations per robot). Kept here, on Station A's unchanged geometry helpers (home, weld
+#: locations, via points, writer), so that Station B's modules stay byte-identical while
+#: Station A gets new plans (its signatures, B1-B3 and line_b were swept from them).
+# In that cell, R1 and R2 (front) weld the most and are near-critical; R3 less and R4 least,
+# so the slack is spread unevenly as in thesis Fig. 4.1. R1 takes Z1 early and Z3 late; R2
+# takes Z4 early and Z1 last; R3 takes Z3 first, R4 takes Z4 last, so the front robots rarely
+# wait.
+BASE_PLANS = (
+    a.RobotPlan(
+        "R1",
+        (1.2, 2.4),
+        -90.0,
+        a._HOME,
+        a._route(
+            ("left front door sill", a._SILL, a._X1, 2, 1, None),
+            ("left front wheel house", a._WHEEL_HOUSE, a._X1, 1, 1, None),
+            ("front cross member, left half", a._FRONT, a._X1, 2, 2, "Z1"),
+            ("left hinge pillar", a._HINGE_PILLAR, a._X1, 1, 3, None),
+            ("left A-pillar / roof rail", a._ROOF, a._X1, 2, 3, None),
+            ("left roof front header", a._HEADER, a._X1, 1, 2, None),
+            ("left B-pillar, upper", a._BPILLAR, a._Z1, 2, 4, "Z3"),
+            ("left rocker panel", a._REAR_SILL, (-6.0, 0, 0, 0, 0, 0), 1, 1, None),
+        ),
+    ),
+    a.RobotPlan(
+        "R2",
+        (1.2, -2.4),
+        90.0,
+        a._HOME,
+        a._route(
+            ("right front door sill", a._M(a._SILL), a._MX1, 2, 1, None),
+            ("right B-pillar, upper", a._M(a._BPILLAR), a._Z1, 2, 4, "Z4"),
+            ("right rocker panel", a._M(a._REAR_SILL), a._X1, 1, 1, None),
+            ("right hinge pillar", a._M(a._HINGE_PILLAR), a._MX1, 1, 3, None),
+            ("right A-pillar / roof rail", a._M(a._ROOF), a._MX1, 2, 3, None),
+            ("right roof front header", a._M(a._HEADER), a._MX1, 1, 2, None),
+            ("right front wheel house", a._M(a._WHEEL_HOUSE), a._MX1, 1, 1, None),
+            ("front cross member, right half", a._M(a._FRONT), a._MX1, 2, 2, "Z1"),
+        ),
+        allocate_after_flyby=True,
+    ),
+    a.RobotPlan(
+        "R3",
+        (-1.2, 2.4),
+        -90.0,
+        a._HOME,
+        a._route(
+            ("left B-pillar, lower", a._M(a._BPILLAR), (0, 0, 5.0, 0, 0, 0), 2, 4, "Z3"),
+            ("left rear door sill", a._M(a._REAR_SILL), a._MX1, 2, 1, None),
+            ("rear cross member, left half", a._M(a._FRONT), a._MX1, 2, 2, "Z2"),
+            ("left C-pillar / roof rail", a._M(a._ROOF), a._MX1, 2, 3, None),
+            ("left rear wheel house", a._M(a._WHEEL_HOUSE), a._MX1, 1, 1, None),
+            ("left rear quarter panel", a._M(a._HINGE_PILLAR), a._MX1, 1, 3, None),
+        ),
+    ),
+    a.RobotPlan(
+        "R4",
+        (-1.2, -2.4),
+        90.0,
+        a._HOME,
+        a._route(
+            ("right rear door sill", a._M(a._REAR_SILL), a._X1, 2, 1, None),
+            ("rear cross member, right half", a._FRONT, a._X1, 2, 2, "Z2"),
+            ("right rear wheel house", a._WHEEL_HOUSE, a._X1, 1, 1, None),
+            ("right C-pillar / roof rail", a._ROOF, a._X1, 2, 3, None),
+            ("right B-pillar, lower", a._BPILLAR, (0, 0, 4.0, 0, 0, 0), 2, 4, "Z4"),
+        ),
+        allocate_after_flyby=True,
+    ),
+)
+
+
 def plans_b() -> tuple:
-    """Station A's plans with R3's and R4's groups given N_WELDS spots."""
+    """BASE_PLANS with R3's and R4's groups given N_WELDS spots."""
     out = []
-    for plan in a.PLANS:
+    for plan in BASE_PLANS:
         if plan.name in N_WELDS:
             groups = tuple(
                 dataclasses.replace(g, n_welds=n)

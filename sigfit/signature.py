@@ -270,7 +270,17 @@ class Signature:
             )
         d, _, inverse = self._inverse(parameter)
         d_clipped = float(np.clip(duration_s, d[0], d[-1]))
-        return float(np.exp(inverse(d_clipped)))
+        value = float(np.exp(inverse(d_clipped)))
+        # exp(log p) can miss p by an ulp (exp(log 20) = 19.999999999999996, below AccSet's
+        # 20 % floor): the answer stays within the settings the sweep ran.
+        swept = self._swept_values(parameter)
+        return float(np.clip(value, swept.min(), swept.max()))
+
+    def _swept_values(self, parameter: str | None) -> np.ndarray:
+        """The settings the sweep of ``parameter`` ran (None: the signature's own)."""
+        if self.parameter == ENVELOPE:
+            return np.asarray(self.sweep.sweep(parameter).parameter_values, dtype=float)
+        return np.asarray(self.sweep.parameter_values, dtype=float)
 
     def setting_for_duration(
         self, duration_s: float, parameters: Sequence[str] | None = None

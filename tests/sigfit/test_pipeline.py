@@ -34,7 +34,9 @@ def test_sweep_point_is_the_energy_chain_on_the_planned_slice(pipeline):
     from robots.motion import MotionSettings, plan_instructions
 
     prog, ops, ev, ctx = pipeline
-    op = ops[1]  # from the previous weld to the next spot: MoveL approach + SpotL
+    # from the previous weld to the next location's spot: MoveL retract, via, entry and
+    # approach + SpotL
+    op = ops[1]
     sweep = sweep_operation(op, ev, "v_tcp", ctx[1], n_points=6)
     traj = plan_instructions(
         list(op.instructions), ev.robot, ctx[1], MotionSettings(), weld_time_s=0.0
@@ -74,7 +76,9 @@ def test_sweep_point_is_the_energy_chain_on_the_planned_slice(pipeline):
 
 def test_real_signatures_fit_and_invert(pipeline):
     prog, ops, ev, ctx = pipeline
-    for k in (1, 9):  # spot to spot (MoveL approach + SpotL); the blended MoveL + MoveAbsJ home
+    # R4's op07, spot to spot on the B-pillar (MoveL approach + SpotL); op08, the blended MoveL
+    # + MoveAbsJ home (the last move operation)
+    for k in (7, 8):
         # Default sweep (12 points, early stop past 1.5× once the minimum is clear).
         sweep = sweep_operation(ops[k], ev, "v_tcp", ctx[k])
         sig = Signature.from_sweep(sweep, "irb6640")

@@ -114,3 +114,22 @@ def test_poor_fit_warns_and_is_flagged():
             {"simulated": 300.0 / d + 100.0 * d},
         )
         assert Signature.from_sweep(good, "r").quality == "good"
+
+
+def test_inversion_never_leaves_the_swept_settings():
+    """At the slow end of an AccSet sweep (100 % … 20 %) the inversion answers 20 exactly:
+    exp(log 20) is 19.999999999999996, below AccSet's lowest 20 %, which the writer's
+    MotionSettings refuses (Station A's R4.op01 in the demo stopped there)."""
+    from robots.motion import MotionSettings
+
+    acc = np.array([100.0, 75.0, 52.5, 38.1, 27.6, 20.0])
+    d = np.array([3.0, 3.1, 3.3, 3.6, 4.0, 4.6])
+    sweep = Sweep("M.op00", "acc", acc, d, {"simulated": d}, {"simulated": 300.0 / d + 100 * d})
+    sig = Signature.from_sweep(sweep, "r")
+    for duration, setting in ((d[-1], 20.0), (d[0], 100.0)):
+        # the sweep's own end points: its own settings, bit for bit
+        assert sig.parameter_for_duration(duration) == setting
+    for duration in np.linspace(d[0], d[-1], 41):
+        value = sig.parameter_for_duration(duration)
+        assert 20.0 <= value <= 100.0
+        MotionSettings(acc_percent=value)  # accepted: no error

@@ -56,11 +56,11 @@ def r4():
 
 def test_written_program_replans_to_the_optimised_durations(r4):
     ev, program, ops, ctx = r4
-    # Three kinds of move operation (Station A's R4): the long first one from home (via,
-    # approach, SpotL), the next spot of a group (MoveL approach + SpotL), and a group change
-    # with retract, via and approach; each signature is the envelope over v_tcp and AccSet acc, as
-    # the demo builds it.
-    chosen = [ops[0], ops[1], ops[2]]
+    # Three kinds of move operation (Station A's R4): the first one from home (via, entry,
+    # approach, SpotL), the next spot of a location (op07 on the B-pillar: MoveL approach +
+    # SpotL), and a change of location with retract, via, entry and approach (op01); each
+    # signature is the envelope over v_tcp and AccSet acc, as the demo builds it.
+    chosen = [ops[0], ops[7], ops[1]]
     signatures, targets = {}, {}
     for op, stretch in zip(chosen, (1.15, 1.4, 1.25), strict=True):
         sweeps = tuple(

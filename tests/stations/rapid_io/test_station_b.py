@@ -47,8 +47,8 @@ def test_station_b_has_less_slack_than_station_a():
     slack_b = sum(make_b - e for e in ends_b.values())
     # the design (make_station_b.py): every robot of B ends within 2 s of its makespan
     # (0.62 s at most with the MoveL grid law), while two of Station A's end long before
-    # (R3 and R4: 7.8 and 11.7 s early with the grid law, 11 and 16 s before it); 5 s is
-    # eight times B's largest
+    # (make_station_a.py, regenerated for issue 12: R3 and R4 17.2 and 21.4 s early; the
+    # cell B was derived from: 7.8 and 11.7 s); 5 s is eight times B's largest
     assert max(make_b - e for e in ends_b.values()) < 2.0
     assert sorted(make_a - e for e in ends_a.values())[-2] > 5.0
     assert slack_b < 0.2 * slack_a
