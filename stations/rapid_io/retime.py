@@ -108,6 +108,9 @@ def refine_setting(
     def planned(v: float) -> float:
         nonlocal n, best
         n += 1
+        # exp(log lo) can fall an ulp below lo (exp(log 20) = 19.999999999999996, below
+        # AccSet's 20 % floor, which MotionSettings refuses): stay within [lo, hi].
+        v = min(max(v, lo), hi)
         d = float(plan(v))
         if d <= target_s and (best is None or d > best[1]):
             best = (v, d)

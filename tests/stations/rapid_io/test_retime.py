@@ -117,3 +117,22 @@ def test_target_slower_than_the_slowest_setting_is_an_error(op):
     slowest = planned_duration_s(op.lowest_value("v_tcp"))
     with pytest.raises(RetimeError, match="even the slowest v_tcp"):
         retime_operation("A", op, sig, 1.5 * slowest, lambda o, p, v: planned_duration_s(v))
+
+
+def test_the_slowest_setting_is_asked_for_as_itself():
+    # AccSet's range [20, 100] %: a target beyond the slowest setting's duration drives the
+    # search to lo, which it reaches through exp(log 20) = 19.999999999999996. The plan
+    # refuses anything outside the range, as MotionSettings does (Station A's demo stopped
+    # on R4.op01 there); the answer is the slowest setting, exactly 20.
+    asked = []
+
+    def plan(acc):
+        asked.append(acc)
+        if not 20.0 <= acc <= 100.0:
+            raise ValueError(f"acc {acc!r} outside [20, 100]")
+        return 2.0 * (100.0 / acc) ** 0.5
+
+    r = refine_setting(plan, 30.0, 10.0, 20.0, 100.0)
+    assert min(asked) >= 20.0
+    assert r.value == 20.0
+    assert r.planned_duration_s == pytest.approx(plan(20.0), abs=0.0)
