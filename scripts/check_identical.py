@@ -3,13 +3,12 @@
     python scripts/check_identical.py record digests.json    # before the change
     python scripts/check_identical.py compare digests.json   # after it: exit 1 on any difference
 
-``check_identical.baseline.json`` was recorded with the code of commit 5a17571 (before the
-architecture moves): ``PYTHONPATH=<a checkout of 5a17571> python scripts/check_identical.py
-record scripts/check_identical.baseline.json`` (the checkout's packages shadow the installed
-ones; the assets are the same at both commits).
-The fidelity work that followed (torque-limited motion, data-set rules, gear loss, the
-regenerated Station A) changed the numbers on purpose: before the next refactor, record a new
-baseline from the commit it starts at.
+``check_identical.baseline.json`` was re-recorded on the regenerated Station A (issue 12,
+branch X after commit 562cbb9) with ``python scripts/check_identical.py record
+scripts/check_identical.baseline.json``: its artefacts include Station A's r1 and r4. The
+first baseline (commit 5a17571, before the architecture moves) stopped matching when the
+fidelity work (torque-limited motion, data-set rules, gear loss) changed the numbers on
+purpose; before the next refactor, record a new baseline from the commit it starts at.
 
 The commands run in a temporary folder with fixed seeds: ``esig plan`` (table, JSON, trajectory
 HDF5), ``esig run`` (JSON, run file), ``esig signatures`` (library, JSON export), ``esig optimize``
