@@ -1,21 +1,21 @@
 """Write Station A: four IRB 6640 spot-welding robots around a car body (thesis §4.1, Fig. 4.1).
 
 Every target is made by forward kinematics from a joint configuration (weld and via points
-chosen, approach and retract points solved by closed-form IK for a pose backed off along the
-electrode axis), so it is reachable and its confdata is right by construction; the script
+chosen, approach, retract and entry points solved by closed-form IK for a pose backed off along
+the electrode axis), so it is reachable and its confdata is right by construction; the script
 then parses the written modules back and checks every robtarget with the inverse kinematics
 (same joints within 1e-3 rad).
 
     python scripts/make_station_a.py [--out assets/stations/station_a]
     python scripts/make_station_a.py --signals [--out assets/stations/station_a_signals]
 
-Writes ``r1.mod`` … ``r4.mod``, ``station.json`` and ``README.md`` (layout tables generated
-from the data below). Deterministic: no randomness. ``--signals`` writes the same station with
-the zone interlock as cells often write it, in digital signals instead of the AllocateZone /
-ReleaseZone PROCs: each robot sets its occupancy output ``do<R>_<Z>`` while it is in zone Z
-and, before it enters, waits until every other robot of the zone has its output at 0, read
-as the input ``di<R>_<Z>`` (an I/O cross-connection that ``station.json``'s ``signals`` maps;
-``stations/rapid_io/signals.py`` has the rule).
+Writes ``r1.mod`` … ``r4.mod``, ``station.json`` and ``README.md`` (``station_a_readme.py``:
+tables generated from the data below). Deterministic: no randomness. ``--signals`` writes the
+same station with the zone interlock as cells often write it, in digital signals instead of
+the AllocateZone / ReleaseZone PROCs: each robot sets its occupancy output ``do<R>_<Z>`` while
+it is in zone Z and, before it enters, waits until every other robot of the zone has its
+output at 0, read as the input ``di<R>_<Z>`` (an I/O cross-connection that ``station.json``'s
+``signals`` maps; ``stations/rapid_io/signals.py`` has the rule).
 """
 
 from __future__ import annotations
@@ -23,10 +23,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import station_a_readme
 
 # --------------------------------------------------------------------------------------------
 # The cell (cell frame: x along the car towards its front, z up, origin on the floor under
@@ -85,6 +89,11 @@ class RobotPlan:
     home_deg: tuple[float, ...]
     groups: tuple[Group, ...]
     allocate_after_flyby: bool = False  # AllocateZone after the first fly-by point (read ahead)
+    # Reach-in distance [m]: when set, the gun leaves every group this far back along the
+    # electrode axis (instead of RETRACT_OFFSET_M) and enters the next group from an entry
+    # point this far in front of its first spot, so it crosses between the body's openings
+    # clear of the flanges (None: Station B's cell, retract only).
+    reach_in_m: float | None = None
 
 
 def _mirror(q: tuple[float, ...]) -> tuple[float, ...]:
@@ -151,24 +160,52 @@ _Z1 = (0, 0, -5.0, 0, 0, 0)  # down a pillar: axis 3 steps [deg]
 _M = _mirror
 _MX1 = _mirror(_X1)
 
-# R1 and R2 (front) weld the most and are near-critical; R3 less and R4 least, so the slack
-# is spread unevenly as in thesis Fig. 4.1. R1 takes Z1 early and Z3 late; R2 takes Z4 early
-# and Z1 last; R3 takes Z3 first, R4 takes Z4 last, so the front robots rarely wait.
+# Weld locations added for the regenerated Station A (issue 12), R1's base frame [deg]: the
+# far end of a front robot's reach along the body, where it meets the rear robot at the
+# B-pillar (zone Z3: the roof rail over the B-pillar and the sill under it), the roof rail
+# over the front door, and the floor's seat cross member, reached through the door opening.
+_ROOF_OVER_BPILLAR = (-40.0, 15.0, -30.0, 10.0, 60.0, 20.0)
+_SILL_UNDER_BPILLAR = (-40.0, 45.0, -20.0, 10.0, 55.0, 15.0)
+_ROOF_OVER_DOOR = (-20.0, 15.0, -30.0, 10.0, 60.0, 20.0)
+_FLOOR = (-20.0, 45.0, -20.0, 10.0, 55.0, 15.0)
+
+# Reach-in distance of Station A's robots [m], estimated: a 150 kg C-gun's open jaw is about
+# 0.3 m deep, and it must back out of a flange by that plus the flange's own height (0.1-0.2 m)
+# and a clearance before it can turn towards the next opening of the body.
+REACH_IN_M = 0.55
+
+# The plans. Thesis §4.1 (L313, Fig. 4.1): a cycle of about one minute and about 20
+# operations per robot, so about 4.6 s per move between welds of 1.4 s: a robot's welds lie
+# far apart, not in short runs along one flange. Each robot here welds one spot (two on the
+# B-pillar) at each of several locations spread over its whole reach (both ends along the
+# body, roof rail and header as well as sill and floor), visited so that consecutive
+# locations are far apart (high after low, front after rear), as a respot sequence that
+# shares the body with three other robots does; the gun reaches in and out of every
+# location (REACH_IN_M). R1 and R2 (front) weld 13 spots each and are near-critical; R3 and
+# R4 (rear) weld 9 and 8 over the same spread, so they have much slack but long, fast moves
+# (Fig. 4.1). Every location near a B-pillar (roof rail, pillar, sill) lies in that side's
+# B-pillar zone, held for the whole run of such locations; R1 takes Z1 early and Z3 last, R2
+# Z4 early and Z1 last, R3 Z3 first, R4 Z4 last, so the front robots rarely wait.
+_R = (0, 0, 5.0, 0, 0, 0)  # up a pillar: axis 3 steps [deg]
 PLANS = (
     RobotPlan(
         "R1",
         (1.2, 2.4),
         -90.0,
         _HOME,
-        _route(
-            ("left front door sill", _SILL, _X1, 2, 1, None),
-            ("left front wheel house", _WHEEL_HOUSE, _X1, 1, 1, None),
-            ("front cross member, left half", _FRONT, _X1, 2, 2, "Z1"),
-            ("left hinge pillar", _HINGE_PILLAR, _X1, 1, 3, None),
-            ("left A-pillar / roof rail", _ROOF, _X1, 2, 3, None),
+        reach_in_m=REACH_IN_M,
+        groups=_route(
+            ("left front door sill", _SILL, _X1, 1, 1, None),
             ("left roof front header", _HEADER, _X1, 1, 2, None),
+            ("left front floor, seat cross member", _FLOOR, _X1, 1, 1, None),
+            ("left A-pillar / roof rail", _ROOF, _X1, 1, 3, None),
+            ("left rocker panel", _REAR_SILL, _X1, 1, 1, None),
+            ("front cross member, left half", _FRONT, _X1, 2, 2, "Z1"),
+            ("left roof rail over the front door", _ROOF_OVER_DOOR, _X1, 1, 3, None),
+            ("left hinge pillar", _HINGE_PILLAR, _X1, 1, 3, None),
+            ("left roof rail over the B-pillar", _ROOF_OVER_BPILLAR, _X1, 1, 3, "Z3"),
             ("left B-pillar, upper", _BPILLAR, _Z1, 2, 4, "Z3"),
-            ("left rocker panel", _REAR_SILL, (-6.0, 0, 0, 0, 0, 0), 1, 1, None),
+            ("left sill under the B-pillar", _SILL_UNDER_BPILLAR, _X1, 1, 1, "Z3"),
         ),
     ),
     RobotPlan(
@@ -176,14 +213,18 @@ PLANS = (
         (1.2, -2.4),
         90.0,
         _HOME,
-        _route(
-            ("right front door sill", _M(_SILL), _MX1, 2, 1, None),
+        reach_in_m=REACH_IN_M,
+        groups=_route(
+            ("right front door sill", _M(_SILL), _MX1, 1, 1, None),
+            ("right sill under the B-pillar", _M(_SILL_UNDER_BPILLAR), _MX1, 1, 1, "Z4"),
             ("right B-pillar, upper", _M(_BPILLAR), _Z1, 2, 4, "Z4"),
-            ("right rocker panel", _M(_REAR_SILL), _X1, 1, 1, None),
+            ("right roof rail over the B-pillar", _M(_ROOF_OVER_BPILLAR), _MX1, 1, 3, "Z4"),
             ("right hinge pillar", _M(_HINGE_PILLAR), _MX1, 1, 3, None),
-            ("right A-pillar / roof rail", _M(_ROOF), _MX1, 2, 3, None),
+            ("right roof rail over the front door", _M(_ROOF_OVER_DOOR), _MX1, 1, 3, None),
+            ("right rocker panel", _M(_REAR_SILL), _MX1, 1, 1, None),
             ("right roof front header", _M(_HEADER), _MX1, 1, 2, None),
-            ("right front wheel house", _M(_WHEEL_HOUSE), _MX1, 1, 1, None),
+            ("right front floor, seat cross member", _M(_FLOOR), _MX1, 1, 1, None),
+            ("right A-pillar / roof rail", _M(_ROOF), _MX1, 1, 3, None),
             ("front cross member, right half", _M(_FRONT), _MX1, 2, 2, "Z1"),
         ),
         allocate_after_flyby=True,
@@ -193,13 +234,16 @@ PLANS = (
         (-1.2, 2.4),
         -90.0,
         _HOME,
-        _route(
-            ("left B-pillar, lower", _M(_BPILLAR), (0, 0, 5.0, 0, 0, 0), 2, 4, "Z3"),
-            ("left rear door sill", _M(_REAR_SILL), _MX1, 2, 1, None),
-            ("rear cross member, left half", _M(_FRONT), _MX1, 2, 2, "Z2"),
-            ("left C-pillar / roof rail", _M(_ROOF), _MX1, 2, 3, None),
-            ("left rear wheel house", _M(_WHEEL_HOUSE), _MX1, 1, 1, None),
+        reach_in_m=REACH_IN_M,
+        groups=_route(
+            ("left sill under the B-pillar", _M(_SILL_UNDER_BPILLAR), _MX1, 1, 1, "Z3"),
+            ("left B-pillar, lower", _M(_BPILLAR), _R, 2, 4, "Z3"),
+            ("left roof rail over the B-pillar", _M(_ROOF_OVER_BPILLAR), _MX1, 1, 3, "Z3"),
+            ("left rear door sill", _M(_SILL), _MX1, 1, 1, None),
+            ("left roof rear header", _M(_HEADER), _MX1, 1, 2, None),
             ("left rear quarter panel", _M(_HINGE_PILLAR), _MX1, 1, 3, None),
+            ("left rear floor, seat cross member", _M(_FLOOR), _MX1, 1, 1, None),
+            ("rear cross member, left half", _M(_FRONT), _MX1, 1, 2, "Z2"),
         ),
     ),
     RobotPlan(
@@ -207,12 +251,15 @@ PLANS = (
         (-1.2, -2.4),
         90.0,
         _HOME,
-        _route(
-            ("right rear door sill", _M(_REAR_SILL), _X1, 2, 1, None),
-            ("rear cross member, right half", _FRONT, _X1, 2, 2, "Z2"),
-            ("right rear wheel house", _WHEEL_HOUSE, _X1, 1, 1, None),
-            ("right C-pillar / roof rail", _ROOF, _X1, 2, 3, None),
-            ("right B-pillar, lower", _BPILLAR, (0, 0, 4.0, 0, 0, 0), 2, 4, "Z4"),
+        reach_in_m=REACH_IN_M,
+        groups=_route(
+            ("right rear door sill", _SILL, _X1, 1, 1, None),
+            ("right C-pillar / roof rail", _ROOF, _X1, 1, 3, None),
+            ("rear cross member, right half", _FRONT, _X1, 1, 2, "Z2"),
+            ("right roof rear header", _HEADER, _X1, 1, 2, None),
+            ("right rear quarter panel", _HINGE_PILLAR, _X1, 1, 3, None),
+            ("right roof rail over the B-pillar", _ROOF_OVER_BPILLAR, _X1, 1, 3, "Z4"),
+            ("right B-pillar, lower", _BPILLAR, _R, 2, 4, "Z4"),
         ),
         allocate_after_flyby=True,
     ),
@@ -221,8 +268,8 @@ PLANS = (
 ZONES = {
     "Z1": "front end: the front cross member, reached by R1 and R2",
     "Z2": "rear end: the rear cross member, reached by R3 and R4",
-    "Z3": "left B-pillar, where R1 and R3 meet",
-    "Z4": "right B-pillar, where R2 and R4 meet",
+    "Z3": "left B-pillar, roof rail to sill, where R1 and R3 meet",
+    "Z4": "right B-pillar, roof rail to sill, where R2 and R4 meet",
 }
 
 
@@ -258,7 +305,7 @@ def cell_from_base(plan: RobotPlan, p_base: np.ndarray) -> np.ndarray:
 class Point:
     name: str
     q_deg: tuple[float, ...]
-    role: str  # "approach", "weld", "retract", "via"
+    role: str  # "approach", "weld", "retract", "via", "entry"
     group: Group | None = None
 
 
@@ -276,11 +323,15 @@ def backed_off(robot, q_deg: tuple[float, ...], distance_m: float) -> tuple[floa
 
 
 def points_of(plan: RobotPlan, robot) -> list[tuple[Group, list[Point], list[Point], Point]]:
-    """Per group: its via points, its (approach, weld) pairs in order, and its retract point."""
+    """Per group: its via (and entry) points, its (approach, weld) pairs in order, and its
+    retract point."""
     out = []
     for g_index, g in enumerate(plan.groups, start=1):
         tag = f"p{plan.name}_G{g_index}"
         vias = [Point(f"{tag}_V{k + 1}", v, "via", g) for k, v in enumerate(g.vias_deg)]
+        if plan.reach_in_m is not None:
+            entry = backed_off(robot, g.center_deg, plan.reach_in_m)
+            vias.append(Point(f"{tag}_E", entry, "entry", g))
         pairs = []
         for k in range(g.n_welds):
             q_weld = _add(g.center_deg, g.step_deg, k)
@@ -290,7 +341,8 @@ def points_of(plan: RobotPlan, robot) -> list[tuple[Group, list[Point], list[Poi
             )
             pairs += [approach, weld]
         last = pairs[-1].q_deg
-        retract = Point(f"{tag}_R", backed_off(robot, last, RETRACT_OFFSET_M), "retract", g)
+        out_m = RETRACT_OFFSET_M if plan.reach_in_m is None else plan.reach_in_m
+        retract = Point(f"{tag}_R", backed_off(robot, last, out_m), "retract", g)
         out.append((g, vias, pairs, retract))
     return out
 
@@ -397,24 +449,28 @@ def module_text(plan: RobotPlan, robot, kin, signals: bool = False) -> tuple[str
     groups = points_of(plan, robot)
     body.append("    PROC main()")
     air = f"{SPEED_AIR}, {ZONE_AIR}, tGun"
+    zone_of = [g.zone for g, *_ in groups] + [None]
     for k, (g, vias, pairs, _) in enumerate(groups):
+        # A run of consecutive groups in one zone holds it throughout: taken before the
+        # first, freed after the last (one zone block, not one per group).
+        take = g.zone if g.zone and (k == 0 or zone_of[k - 1] != g.zone) else None
         body.append(f"        ! --- {g.label}" + (f" (zone {g.zone})" if g.zone else ""))
-        if g.zone and not plan.allocate_after_flyby:
-            body += take_zone(plan, g.zone, signals)
+        if take and not plan.allocate_after_flyby:
+            body += take_zone(plan, take, signals)
         # Out of the previous group's flange, through the via points, to the first approach.
         fly_by = ([groups[k - 1][3]] if k > 0 else []) + vias
         for n, p in enumerate(fly_by):
             body.append(f"        MoveL {target(p)}, {air};")
-            if n == 0 and g.zone and plan.allocate_after_flyby:
+            if n == 0 and take and plan.allocate_after_flyby:
                 # Read ahead: executes when this move operation starts (stations/rapid_io).
-                body += take_zone(plan, g.zone, signals)
+                body += take_zone(plan, take, signals)
         for n in range(0, len(pairs), 2):
             approach, weld = pairs[n], pairs[n + 1]
             body.append(f"        MoveL {target(approach)}, {air};")
-            if n == 0 and not fly_by and g.zone and plan.allocate_after_flyby:
-                body += take_zone(plan, g.zone, signals)
+            if n == 0 and not fly_by and take and plan.allocate_after_flyby:
+                body += take_zone(plan, take, signals)
             body.append(f"        SpotL {target(weld)}, {SPEED_WELD}, spot{g.prog_no}, tGun;")
-        if g.zone:
+        if g.zone and zone_of[k + 1] != g.zone:
             # After the last weld (a stop point), as in the thesis' example program.
             body += free_zone(plan, g.zone, signals)
     body.append(f"        MoveL {target(groups[-1][3])}, {air};")
@@ -487,156 +543,6 @@ def verify_module(path: Path, robot, records: list[dict]) -> float:
     return worst
 
 
-# --------------------------------------------------------------------------------------------
-# README
-# --------------------------------------------------------------------------------------------
-
-
-def readme_text(all_records: dict[str, list[dict]]) -> str:
-    # Over 100 lines: the README in reading order, one literal block per section.
-    lines = [
-        "# Station A: four IRB 6640 spot-welding robots around a car body",
-        "",
-        "A station of the type of thesis §4.1 (Volvo Cars, Fig. 2.1 / 4.1): four IRB 6640 robots",
-        "with 150 kg spot guns weld a car body in white; four shared zones keep them apart; each",
-        "robot runs one RAPID module per cycle and the cycle closes at the robot's home position.",
-        "Generated by `scripts/make_station_a.py` (do not edit the modules by hand: re-run it).",
-        "",
-        "## Cell frame",
-        "",
-        "x along the car towards its front, y to the car's left, z up; origin on the floor under",
-        "the car's centre. The car body is the box "
-        f"x ∈ [{CAR_BODY_BOX_M['x'][0]}, {CAR_BODY_BOX_M['x'][1]}] m, "
-        f"y ∈ [{CAR_BODY_BOX_M['y'][0]}, {CAR_BODY_BOX_M['y'][1]}] m, "
-        f"z ∈ [{CAR_BODY_BOX_M['z'][0]}, {CAR_BODY_BOX_M['z'][1]}] m "
-        "(estimated: a mid-size body on a 0.4 m skid).",
-        "",
-        "```",
-        "              R3 (-1.2, 2.4)        R1 (1.2, 2.4)",
-        "                   |      Z3 left B-pillar  |",
-        "   rear  Z2  +------------------------------------+  Z1  front (+x)",
-        "             |            car body                |",
-        "             +------------------------------------+",
-        "                   |      Z4 right B-pillar |",
-        "              R4 (-1.2,-2.4)        R2 (1.2,-2.4)",
-        "```",
-        "",
-        "## Robots",
-        "",
-        "| robot | module | base position (m) | base yaw (deg) | welds | operations | what it "
-        "welds |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for plan in PLANS:
-        n_welds = sum(g.n_welds for g in plan.groups)
-        n_operations = 2 * n_welds + 1  # a move into every weld, the weld, the move home
-        what = "; ".join(
-            f"{g.label} ({g.n_welds}{', ' + g.zone if g.zone else ''})" for g in plan.groups
-        )
-        base = f"({plan.base_xy_m[0]}, {plan.base_xy_m[1]}, 0)"
-        lines.append(
-            f"| {plan.name} | `{plan.name.lower()}.mod` | {base} | {plan.yaw_deg:g} | "
-            f"{n_welds} | {n_operations} | {what} |"
-        )
-    lines += [
-        "",
-        "Every robot faces the car (its base x axis points at the car's centre line). R1 and R2",
-        "weld the most and are near-critical; R3 less and R4 least, so the slack is spread",
-        "unevenly, as in thesis Fig. 4.1 (two robots with little slack, two with much).",
-        "",
-        "## Shared zones",
-        "",
-        "| zone | where | robots |",
-        "|---|---|---|",
-    ]
-    for z, text in ZONES.items():
-        users = [p.name for p in PLANS if any(g.zone == z for g in p.groups)]
-        lines.append(f"| {z} | {text} | {', '.join(users)} |")
-    lines += [
-        "",
-        "`AllocateZone Z` / `ReleaseZone Z` are the cell's interlock PROCs (not defined in the",
-        "modules, so the parser keeps them as events). R1 and R3 allocate after a weld (a stop",
-        "point); R2 and R4 allocate after the first fly-by point of the move into the zone, which",
-        "the controller reads ahead: the zone is then taken when that move operation starts.",
-        "Every robot releases right after its last weld in the zone (a stop point), as in the",
-        "thesis' example program (L125-L132); see `stations/rapid_io/segment.py`.",
-        "",
-        "## Operations and timing",
-        "",
-        "Speed and zone data as in the thesis' example program (L125-L132). Into a weld group:",
-        "`MoveL` out of the previous flange to the retract point "
-        f"({RETRACT_OFFSET_M:g} m back along the electrode axis, the TCP's z), `MoveL` to the",
-        "via point (the joint midpoint of the two locations with axes 2 and 3 moved by",
-        f"{VIA_BACK_DEG} deg: out of one opening of the body before crossing to the next),",
-        f"`MoveL` to the approach point ({APPROACH_OFFSET_M:g} m off the spot along the electrode",
-        f"axis), all {SPEED_AIR} {ZONE_AIR}, then `SpotL` onto the spot at {SPEED_WELD}. The next",
-        "spot of the group: `MoveL` to its approach point, `SpotL`.",
-        "The cycle ends with `MoveL` to the last retract point and `MoveAbsJ jHome` (fine), from",
-        "where the next cycle starts. A move operation runs from one stop point to the next;",
-        "every SpotL's weld is a process operation (so a robot with n welds has 2n + 1",
-        "operations). Weld times",
-        "per spotdata `prog_no` (station.json): "
-        + ", ".join(f"{k}: {v:.2f} s" for k, v in WELD_TIME_BY_PROG_NO_S.items())
-        + " (spread over the thesis' U(1.25, 1.55) s, mean 1.4 s).",
-        "",
-        "## Targets",
-        "",
-        "Made by forward kinematics of the joint configurations below (tool: the spot gun's TCP),",
-        "written in mm and quaternions (q1 scalar) in the robot's base frame (wobj0), confdata",
-        "from the configuration, and checked by the inverse kinematics when generated.",
-        "",
-        "| robot | target | role | zone | joints (deg) | cell position (m) |",
-        "|---|---|---|---|---|---|",
-    ]
-    for name, recs in all_records.items():
-        for r in recs:
-            q = ", ".join(f"{v:g}" for v in r["q_deg"])
-            c = ", ".join(f"{v:.3f}" for v in r["cell_xyz_m"])
-            lines.append(f"| {name} | {r['name']} | {r['role']} | {r['zone'] or ''} | {q} | {c} |")
-    lines.append("")
-    return "\n".join(lines)
-
-
-def signals_readme_text() -> str:
-    """README of the --signals version: what differs from Station A."""
-    rows = [
-        f"| {z} | {', '.join(zone_users(z))} | "
-        + ", ".join(f"`{occupancy_output(r, z)}`" for r in zone_users(z))
-        + " |"
-        for z in ZONES
-    ]
-    return "\n".join(
-        [
-            "# Station A with signals",
-            "",
-            "Station A (`../station_a`, its README has the cell, the robots and the targets) with",
-            "its zone interlock written as cells often write it: in digital signals instead of",
-            "the `AllocateZone` / `ReleaseZone` PROCs. Generated by",
-            "`python scripts/make_station_a.py --signals` (do not edit by hand).",
-            "",
-            "Where Station A has `AllocateZone Z`, robot R waits until every other robot of the",
-            "zone has left it and then sets its occupancy output:",
-            "",
-            "```",
-            "WaitUntil DInput(diR2_Z1) = 0;   ! R2 is not in Z1 (R2's doR2_Z1, cross-connected)",
-            "SetDO doR1_Z1, 1;                ! R1 holds Z1",
-            "```",
-            "",
-            "and where it has `ReleaseZone Z`, `SetDO doR1_Z1, 0;`. `station.json` maps each",
-            'output to its zone (`"doR1_Z1": {"zone": "Z1"}`) and each input to the robot',
-            'output it reads (`"diR1_Z1": {"robot": "R1", "signal": "doR1_Z1"}`). By the rule',
-            "of `stations/rapid_io/signals.py` the outputs bracket the same zone blocks as the",
-            "PROCs, so the station and its optimum are Station A's",
-            "(`tests/stations/rapid_io/test_signals.py`).",
-            "",
-            "| zone | robots | occupancy outputs |",
-            "|---|---|---|",
-            *rows,
-            "",
-        ]
-    )
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", help="folder (default assets/stations/station_a[_signals])")
@@ -699,8 +605,11 @@ def main() -> int:
             )
         }
     (out / "station.json").write_text(json.dumps(station, indent=2) + "\n")
+    this = sys.modules[__name__]
     (out / "README.md").write_text(
-        signals_readme_text() if args.signals else readme_text(all_records)
+        station_a_readme.signals_readme_text(this)
+        if args.signals
+        else station_a_readme.readme_text(this, all_records)
     )
     print(f"wrote {out / 'station.json'} and {out / 'README.md'}")
     return 0
