@@ -5,7 +5,11 @@
 
 ``check_identical.baseline.json`` was re-recorded on the regenerated Station A (issue 12,
 branch X after commit 562cbb9) with ``python scripts/check_identical.py record
-scripts/check_identical.baseline.json``: its artefacts include Station A's r1 and r4. The
+scripts/check_identical.baseline.json``: its artefacts include Station A's r1 and r4. It was
+re-recorded again after the cabinet electronics and brakes moved off the DC link (commit
+b22e9b0, merged with the regenerated Station A): exactly the artefacts that hold the
+``measured`` data set differed (run r4, signatures r4, the demo's report), every plan and
+the demo's ``simulated`` library stayed bit-identical. The
 first baseline (commit 5a17571, before the architecture moves) stopped matching when the
 fidelity work (torque-limited motion, data-set rules, gear loss) changed the numbers on
 purpose; before the next refactor, record a new baseline from the commit it starts at.
