@@ -34,8 +34,9 @@ sys.path.insert(0, str(ROOT))
 import robots.motion.jerk_law as jerk_law  # noqa: E402
 from robots import load_robot  # noqa: E402
 from robots.errors import MotionFallbackWarning, RobotsError  # noqa: E402
-from robots.model.kinematics import build_kinematics, solve_ik  # noqa: E402
+from robots.model.kinematics import build_kinematics  # noqa: E402
 from robots.motion import MotionSettings, frame_matrix  # noqa: E402
+from robots.motion.joint_path import move_target_q  # noqa: E402
 from robots.motion.load import loaded_robot  # noqa: E402
 from robots.motion.planner import plan_timeline  # noqa: E402
 from robots.rapid import parse_file  # noqa: E402
@@ -97,14 +98,13 @@ def main(argv: list[str]) -> int:
     kin = build_kinematics(robot0)
     counts = {"planned": 0, "fallback": 0, "retried": 0, "error": 0, "crash": 0}
     retries = []
-    real_passes = getattr(jerk_law, "_passes", None)
+    real_passes = jerk_law._passes
 
     def counting(*args, **kwargs):
         retries.append(kwargs.get("outer", False))
         return real_passes(*args, **kwargs)
 
-    if real_passes is not None:  # (the code before the retry has no _passes)
-        jerk_law._passes = counting
+    jerk_law._passes = counting
     for mod in args.modules:
         program = parse_file(STATION_A / f"{mod}.mod", vmax_m_s=robot0.max_tcp_speed_m_s)
         moves = program.moves
@@ -116,10 +116,9 @@ def main(argv: list[str]) -> int:
         ):
             if args.limit and k >= args.limit:
                 break
-            flange = frame_matrix(wi.target.frame) @ np.linalg.inv(frame_matrix(wi.tool.tframe))
             retries.clear()
             try:
-                q0 = solve_ik(kin, flange, wi.target.conf)
+                q0 = move_target_q(kin, wi, None)
                 with warnings.catch_warnings(record=True) as caught:
                     warnings.simplefilter("always", MotionFallbackWarning)
                     tl, _ = plan_timeline(kin, robot, ins, q0, MotionSettings(), 0.0)

@@ -217,6 +217,20 @@ class Signature:
     def _inverses(self) -> dict[str, tuple[np.ndarray, np.ndarray, PchipInterpolator]]:
         return {}
 
+    def _sweep_of(self, parameter: str | None):
+        """The sweep of ``parameter`` (None: the signature's own; an envelope signature must
+        name one)."""
+        if self.parameter == ENVELOPE:
+            if parameter is None:
+                raise SigfitError(
+                    f"signature {self.key}: an envelope signature inverts per parameter; "
+                    f"name one of {', '.join(self.sweep.swept_parameters)}"
+                )
+            return self.sweep.sweep(parameter)
+        if parameter not in (None, self.parameter):
+            raise SigfitError(f"signature {self.key}: no sweep of {parameter!r}")
+        return self.sweep
+
     def _inverse(self, parameter: str | None) -> tuple[np.ndarray, np.ndarray, PchipInterpolator]:
         """(planned durations strictly increasing, log parameter, their PCHIP) of the sweep of
         ``parameter`` (None: the signature's own; an envelope signature must name one).
@@ -225,17 +239,7 @@ class Signature:
         duration is not monotone in the parameter) is left out: the inversion then answers
         with the fastest setting that reaches a duration.
         """
-        if self.parameter == ENVELOPE:
-            if parameter is None:
-                raise SigfitError(
-                    f"signature {self.key}: an envelope signature inverts per parameter; "
-                    f"name one of {', '.join(self.sweep.swept_parameters)}"
-                )
-            sweep = self.sweep.sweep(parameter)
-        elif parameter not in (None, self.parameter):
-            raise SigfitError(f"signature {self.key}: no sweep of {parameter!r}")
-        else:
-            sweep = self.sweep
+        sweep = self._sweep_of(parameter)
         key = sweep.parameter
         if key not in self._inverses:
             d = np.asarray(sweep.planned_durations_s, dtype=float)
@@ -273,14 +277,8 @@ class Signature:
         value = float(np.exp(inverse(d_clipped)))
         # exp(log p) can miss p by an ulp (exp(log 20) = 19.999999999999996, below AccSet's
         # 20 % floor): the answer stays within the settings the sweep ran.
-        swept = self._swept_values(parameter)
+        swept = np.asarray(self._sweep_of(parameter).parameter_values, dtype=float)
         return float(np.clip(value, swept.min(), swept.max()))
-
-    def _swept_values(self, parameter: str | None) -> np.ndarray:
-        """The settings the sweep of ``parameter`` ran (None: the signature's own)."""
-        if self.parameter == ENVELOPE:
-            return np.asarray(self.sweep.sweep(parameter).parameter_values, dtype=float)
-        return np.asarray(self.sweep.parameter_values, dtype=float)
 
     def setting_for_duration(
         self, duration_s: float, parameters: Sequence[str] | None = None
