@@ -26,7 +26,6 @@ from sigfit.operation import Operation
 _SCAN_RATE_HZ = 250.0
 
 
-@functools.lru_cache(maxsize=32)  # a sweep's scan has at most ~8 settings before its first point
 def _timeline(
     robot_name: str,
     tool: str | None,
@@ -36,19 +35,33 @@ def _timeline(
     value: float,
 ):
     """(robot as loaded, kinematics, timeline, final state) of one operation at one setting,
-    once per process: the scan plans a setting for its duration and the sweep plans the same
-    setting again for energy (its first point is a scan point), and the timeline does not
+    once per process (:func:`_planned`)."""
+    instructions, settings = operation.with_parameter(parameter, value)
+    try:
+        return _planned(robot_name, tool, instructions, settings, context)
+    except RobotsError as e:
+        raise SweepError(f"{operation.describe()}: {parameter} = {value:.6g}: {e}") from e
+
+
+@functools.lru_cache(maxsize=32)  # a sweep's scan has at most ~8 settings before its first point
+def _planned(
+    robot_name: str,
+    tool: str | None,
+    instructions: tuple,
+    settings,
+    context: tuple[float, ...],
+):
+    """The plan of ``_timeline``, keyed by what it is planned from: the scan plans a setting
+    for its duration and the sweep plans the same setting again for energy (its first point
+    is a scan point), and two parameters' settings can give the same code (the program's own
+    AccSet value and a v_tcp cap that no move reaches), planned once. The timeline does not
     depend on the sample rate (``plan_instructions`` = this + ``sample_timeline``)."""
     from robots.motion.load import loaded_robot
     from robots.motion.planner import plan_timeline
 
-    instructions, settings = operation.with_parameter(parameter, value)
-    try:
-        robot = loaded_robot(cached_robot(robot_name, tool), instructions)
-        kin = _kinematics(robot)
-        tl, state = plan_timeline(kin, robot, list(instructions), np.array(context), settings, 0.0)
-    except RobotsError as e:
-        raise SweepError(f"{operation.describe()}: {parameter} = {value:.6g}: {e}") from e
+    robot = loaded_robot(cached_robot(robot_name, tool), instructions)
+    kin = _kinematics(robot)
+    tl, state = plan_timeline(kin, robot, list(instructions), np.array(context), settings, 0.0)
     return robot, kin, tl, state
 
 
