@@ -33,11 +33,14 @@ FLAT_FRACTION = 5e-3
 # as "insensitive" instead of fitted (estimated: below 5 % there is nothing to optimise).
 _MIN_SPREAD = 0.05
 _MAX_SCAN = 24
-# Scan steps per factor ``span`` of the parameter (1: ratio span, v2500 → v1000 → v400 …).
-# Measured on Station A's R1 and R4 (the demo's 6 points per parameter): with 2 steps
-# (ratio √span) their library took 512 plans, with 1 step 377, and every signature's R² stayed
-# within 0.005 (the lowest 0.974 → 0.972) with the same mean span of its durations (1.70×).
-_SCAN_STEPS_PER_SPAN = 1
+# Scan steps per factor ``span`` of the parameter. v_tcp and v_ori: 2 (ratio √span), because
+# their grid starts at the knee below a flat stretch (see sweep_grid), which the scan's first
+# binding points locate; with 1 step the synthetic robot's knee (at 2.0 m/s, scanned from
+# v2800) was placed at 1.27 m/s and the inversion erred by 3.5 % in the gap above it. AccSet:
+# 1 (ratio span: 100 → 40 → 20 %), because its grid starts at the program's own value and the
+# scan only finds its end. Measured on Station A's R1 and R4 with 1 step for every parameter:
+# 512 → 377 plans, every signature's R² within 0.005.
+_SCAN_STEPS_PER_SPAN = {"v_tcp": 2, "v_ori": 2, "acc": 1, "ramp": 1}
 _MIN_POINTS_BEFORE_STOP = 6
 
 
@@ -196,10 +199,10 @@ def sweep_grid(
             scanned[p] = evaluator.scan_duration_s(operation, context, parameter, p)
         return scanned[p]
 
-    # Plan-only scan, geometric with ratio span downwards, until the duration reaches span·d̲
-    # or the lowest allowed setting. Coarse on purpose (the planner's time dominates a sweep):
+    # Plan-only scan, geometric downwards (_SCAN_STEPS_PER_SPAN), until the duration reaches
+    # span·d̲ or the lowest allowed setting. Coarse on purpose (the planner's time dominates a sweep):
     # between scan points d(p) is smooth and is interpolated in (log d, log p).
-    ratio = span ** (1.0 / _SCAN_STEPS_PER_SPAN)
+    ratio = span ** (1.0 / _SCAN_STEPS_PER_SPAN[parameter])
     scan_p, scan_d = [p_ref], [scan(p_ref)]
     while len(scan_p) < _MAX_SCAN and scan_p[-1] > p_low and scan_d[-1] < span * scan_d[0]:
         scan_p.append(p_low if scan_p[-1] / ratio < p_low * (1 + 1e-9) else scan_p[-1] / ratio)
