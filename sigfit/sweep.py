@@ -200,8 +200,8 @@ def sweep_grid(
         return scanned[p]
 
     # Plan-only scan, geometric downwards (_SCAN_STEPS_PER_SPAN), until the duration reaches
-    # span·d̲ or the lowest allowed setting. Coarse on purpose (the planner's time dominates a sweep):
-    # between scan points d(p) is smooth and is interpolated in (log d, log p).
+    # span·d̲ or the lowest allowed setting. Coarse on purpose (the planner's time dominates a
+    # sweep): between scan points d(p) is smooth and is interpolated in (log d, log p).
     ratio = span ** (1.0 / _SCAN_STEPS_PER_SPAN[parameter])
     scan_p, scan_d = [p_ref], [scan(p_ref)]
     while len(scan_p) < _MAX_SCAN and scan_p[-1] > p_low and scan_d[-1] < span * scan_d[0]:
@@ -245,12 +245,33 @@ def sweep_grid(
     p_end = _interp_log(d_end, d_tail[keep], p_tail[keep])
     grid = np.geomspace(p_knee, p_end, n_points)[1:]
     grid[-1] = p_end  # geomspace's round-off must not step below the controller's floor
-    values = [p_start] + [float(v) for v in np.clip(grid, p_low, p_ref)]
+    grid = np.clip(grid, p_low, p_ref)
+    _reuse_scan_points(grid, p_arr[i_flat + 1 :], math.log(p_knee / p_end) / (n_points - 1))
+    values = [p_start] + [float(v) for v in grid]
     msg = (
         f"{parameter} {values[0]:.4g} → {values[-1]:.4g} {unit}, planned "
         f"{d0:.4f} s → ≈{d_end:.4f} s ({d_end / d0:.2f}×)"
     )
     return values, scanned, msg
+
+
+def _reuse_scan_points(grid: np.ndarray, scanned: np.ndarray, step: float) -> None:
+    """Move grid points onto binding scan points, in place: each scan point strictly inside
+    the grid's range takes the place of the grid point nearest it in log p if that one lies
+    within half a grid step ``step`` (in log p) and has not been moved yet. Its plan is then
+    already made; the grid stays decreasing and within half a step of geometric. The last
+    point (the end the span asks for) stays."""
+    if not step > 0.0 or len(grid) < 2:
+        return
+    log_grid = np.log(grid[:-1])
+    moved = np.zeros(len(log_grid), bool)
+    for c in scanned:
+        if not grid[-1] < c < grid[0] * math.exp(step):
+            continue
+        gap = np.abs(log_grid - math.log(c))
+        k = int(np.argmin(gap))
+        if gap[k] <= 0.5 * step and not moved[k]:
+            grid[k], moved[k] = c, True
 
 
 def sweep_operation(

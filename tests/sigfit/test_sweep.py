@@ -33,9 +33,12 @@ def test_grid_spans_to_the_target(setup, parameter):
         d_prog = ev.plan(op, c, parameter, op.reference_value(parameter)).duration_s
         assert d[0] == pytest.approx(d_prog, rel=5e-3)
         assert d[-1] / d[0] == pytest.approx(2.5, rel=0.05)
-        # Geometric in the parameter after the first point.
-        ratios = sweep.parameter_values[2:] / sweep.parameter_values[1:-1]
-        assert np.allclose(ratios, ratios[0], rtol=1e-9)
+        # Geometric in the parameter after the first point, but for points moved by at most
+        # half a step onto scan points (_reuse_scan_points): every log-step within half a step
+        # of the common one (the median; scan points lie ≥ log √2.5 = 0.46 apart, several
+        # steps, so no two adjacent points both moved).
+        steps = -np.diff(np.log(sweep.parameter_values[1:]))
+        assert np.all(np.abs(steps - np.median(steps)) <= 0.5 * np.median(steps) + 1e-12)
 
 
 def test_acc_sweep_stops_at_the_controller_floor(setup):
@@ -100,3 +103,56 @@ def test_bad_arguments(setup):
         sweep_operation(ops[0], ev, "v_tcp", ctx[0], n_points=3)
     with pytest.raises(SweepError, match="span"):
         sweep_operation(ops[0], ev, "v_tcp", ctx[0], span=1.0)
+
+
+def test_scan_points_are_reused_within_half_a_step():
+    """_reuse_scan_points on random grids: the grid stays decreasing, its last point stays,
+    every moved point is a scan point within half a step of where it was, and every scan
+    point inside the range whose nearest grid point was within half a step took its place
+    (unless another scan point had taken it)."""
+    from sigfit.sweep import _reuse_scan_points
+
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        n = int(rng.integers(3, 13))
+        hi, lo = rng.uniform(1.0, 3.0), rng.uniform(0.05, 0.9)
+        step = np.log(hi / lo) / (n - 1)
+        grid0 = np.geomspace(hi, lo, n)[1:]
+        scanned = np.sort(rng.uniform(0.5 * lo, 1.5 * hi, int(rng.integers(0, 6))))[::-1]
+        grid = grid0.copy()
+        _reuse_scan_points(grid, scanned, step)
+        assert np.all(np.diff(grid) < 0) and grid[-1] == grid0[-1]
+        moved = grid != grid0
+        assert set(grid[moved]) <= set(scanned)
+        assert np.all(np.abs(np.log(grid[moved] / grid0[moved])) <= 0.5 * step + 1e-12)
+        for c in scanned:
+            if not grid0[-1] < c < grid0[0] * np.exp(step):
+                continue
+            k = int(np.argmin(np.abs(np.log(grid0[:-1] / c))))
+            if abs(np.log(grid0[k] / c)) <= 0.5 * step:
+                assert grid[k] in scanned  # c itself, or an earlier scan point as near
+
+
+def test_a_sweep_plans_fewer_settings_than_it_scans_and_sweeps():
+    """The reuse is real: the sweep's points include scan points beyond its first (counted on
+    a recording evaluator), so the sweep plans fewer distinct settings than scan + points."""
+    prog = spot_program()
+    ev = SyntheticEvaluator()
+    ops = operations(prog)
+    ctx = ev.prepare(prog, ops)
+    scanned: list[float] = []
+    scan = ev.scan_duration_s
+
+    class Recording(SyntheticEvaluator):
+        def scan_duration_s(self, operation, context, parameter, value):
+            scanned.append(value)
+            return scan(operation, context, parameter, value)
+
+    rec = Recording()
+    reused = 0
+    for op, c in zip(ops, ctx, strict=True):
+        for parameter in ("v_tcp", "acc"):
+            scanned.clear()
+            sweep = sweep_operation(op, rec, parameter, c, n_points=12, stop_rise=None)
+            reused += len(set(sweep.parameter_values[1:]) & set(scanned))
+    assert reused > 0
