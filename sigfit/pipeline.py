@@ -169,6 +169,17 @@ class PipelineEvaluator:
         tl = self._timeline(operation, context, parameter, value)[2]
         return sampled_duration_s(tl.t, _SCAN_RATE_HZ)
 
+    def planned_duration_s(
+        self, operation: Operation, context: object, parameter: str, value: float
+    ) -> float:
+        """``plan(...).duration_s`` without sampling the trajectory (the same double,
+        :func:`robots.motion.sampling.sampled_duration_s`): what the RAPID writer's refinement
+        needs of each setting it tries."""
+        from robots.motion.sampling import sampled_duration_s
+
+        tl = self._timeline(operation, context, parameter, value)[2]
+        return sampled_duration_s(tl.t, self.sample_rate_hz)
+
     def plan(
         self, operation: Operation, context: object, parameter: str, value: float
     ) -> PlannedPoint:

@@ -353,7 +353,7 @@ def retime_job(job: RetimeJob) -> RetimedProgram:
     )
 
     def plan(op, parameter, value):
-        return ev.plan(op, ctx[op.operation_id], parameter, value).duration_s
+        return ev.planned_duration_s(op, ctx[op.operation_id], parameter, value)
 
     return retime_program(job.robot, job.program, job.durations_s, job.signatures, plan)
 

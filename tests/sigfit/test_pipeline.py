@@ -49,6 +49,10 @@ def test_sweep_point_is_the_energy_chain_on_the_planned_slice(pipeline):
             rec.datasets["simulated"].energy_j, rel=1e-12
         )
         assert sweep.planned_durations_s[0] == pytest.approx(traj.duration_s, rel=1e-12)
+    # The writer's duration without sampling is the sampled trajectory's, to the bit, at
+    # every point of the sweep.
+    for p, d in zip(sweep.parameter_values, sweep.planned_durations_s, strict=True):
+        assert ev.planned_duration_s(op, ctx[1], "v_tcp", p) == d
         # the peak comes from the same run as the energy
         assert sweep.peak_powers_w["simulated"][0] == pytest.approx(
             rec.datasets["simulated"].peak_power_w, rel=1e-12
