@@ -110,6 +110,10 @@ class BatchResult:
         n_computed: units computed in this run.
         elapsed_s: wall time of this run [s].
         warnings: one line per signature below its quality bar, sweep without signature.
+        contexts: by operation id, the evaluator's context of every operation of the
+            programs this run prepared (those with units to do; ``evaluator.prepare``): a
+            caller that plans the same operations again on the same evaluator (the RAPID
+            writer, ``stations.rapid_io.replay``) need not prepare them again.
     """
 
     library: SignatureLibrary
@@ -119,6 +123,7 @@ class BatchResult:
     n_computed: int
     elapsed_s: float
     warnings: tuple[str, ...] = field(default_factory=tuple)
+    contexts: dict[str, object] = field(default_factory=dict)
 
 
 def _program_digest(program: Program) -> str:
@@ -307,8 +312,9 @@ def _execute(
     record: Callable[[JournalEntry], None],
     scheduler: str | None,
     dask_processes: bool,
-) -> None:
-    """Prepare the programs that have units to do, run the units, ``record`` each result."""
+) -> dict[int, tuple]:
+    """Prepare the programs that have units to do, run the units, ``record`` each result;
+    the contexts by program index."""
     need = sorted({ref.program_index for ref in todo})
 
     def prepare_task(i: int) -> tuple:
@@ -332,12 +338,12 @@ def _execute(
         ]
 
     if not todo:
-        return
+        return {}
     if batch.workers == 1 and scheduler is None:
         contexts = {i: _prepare(prepare_task(i)) for i in need}
         for unit in units(contexts):
             record(run_unit(unit))
-        return
+        return contexts
     submit, completed, close = _executor(batch.workers, scheduler, dask_processes)
     try:
         # Preparing (the real robot plans each whole program once) runs in the workers too.
@@ -352,6 +358,7 @@ def _execute(
             record(fut.result())
     finally:
         close()
+    return contexts
 
 
 def _expected_cost(unit: BatchUnit) -> float:
@@ -532,7 +539,7 @@ def run_batch(
             entries[entry.key] = journal.record(entry)
             progress_bar.update(1)
 
-        _execute(batch, todo, record, scheduler, dask_processes)
+        contexts = _execute(batch, todo, record, scheduler, dask_processes)
     library, lines = _assemble(batch, refs, entries)
     library.save(batch.output)
     journal.remove()
@@ -544,6 +551,11 @@ def run_batch(
         len(todo),
         time.monotonic() - t_start,
         tuple(lines),
+        {
+            op.operation_id: c
+            for i, cs in contexts.items()
+            for op, c in zip(batch.operations[i], cs, strict=True)
+        },
     )
 
 

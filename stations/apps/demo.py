@@ -155,9 +155,10 @@ def _load(settings: DemoSettings, progress: Callable[[str], None]) -> _Context:
     )
 
 
-def _signatures(ctx: _Context) -> dict[str, Any]:
+def _signatures(ctx: _Context) -> tuple[dict[str, Any], dict[str, Any]]:
     """Stage 1: a signature of every move operation (the envelope over the swept parameters),
-    one sweep batch per robot model."""
+    one sweep batch per robot model; and every operation's start configuration, by id
+    (:attr:`sigfit.batch.BatchResult.contexts`)."""
     settings = ctx.settings
     ctx.progress(
         f"[1/6] signatures: sweeping {sum(len(r.moves()) for r in ctx.robots_ops)} move "
@@ -169,6 +170,7 @@ def _signatures(ctx: _Context) -> dict[str, Any]:
         p = ctx.placements[r.robot]
         by_model.setdefault((p.model, p.tool), []).append(r.program)
     signatures: dict[str, Any] = {}
+    contexts: dict[str, Any] = {}
     for (model, tool), programs in by_model.items():
         res = run_batch(
             programs,
@@ -185,7 +187,8 @@ def _signatures(ctx: _Context) -> dict[str, Any]:
         for w in res.warnings:
             ctx.progress(f"      {w}")
         signatures.update(library_signatures(res.library, ctx.robots_ops, ctx.description))
-    return signatures
+        contexts.update(res.contexts)
+    return signatures, contexts
 
 
 def _station(
@@ -216,6 +219,7 @@ def _run_capped(
     setup: CycleSetup,
     capped: OptimizationResult,
     signatures: Mapping[str, Any],
+    contexts: Mapping[str, Any],
     cycle_s: float,
     pmap: Callable[..., Any],
     progress: Callable[[str], None],
@@ -223,7 +227,9 @@ def _run_capped(
     """A peak-capped optimum as robot code, run over one cycle (:mod:`stations.apps.demo_peak`),
     at the result's own start times: they keep moves of different robots apart where the cap
     needs it, which the earliest-start schedule of the same durations would not."""
-    written = write_programs(setup, capped, signatures, pmap=pmap, release_s=capped.starts_s)
+    written = write_programs(
+        setup, capped, signatures, pmap=pmap, release_s=capped.starts_s, contexts=contexts
+    )
     phases = {"capped": (written.programs, written.schedule)}
     runs = run_cycles(setup, phases, cycle_s, pmap=pmap, progress=progress)["capped"]
     progress(f"[5/6] runs of {len(runs)} programs over the {cycle_s:.2f} s cycle done")
@@ -260,7 +266,9 @@ def run_demo(settings: DemoSettings, progress: Callable[[str], None] = print) ->
     t0 = time.perf_counter()
     timings: dict[str, float] = {}
     ctx = _load(settings, progress)
-    signatures = _signatures(ctx)
+    # the operations' start configurations, as the batch prepared them: the writer's
+    # refinement plans the same operations on the same robots from there
+    signatures, contexts = _signatures(ctx)
     timings["signatures_s"] = time.perf_counter() - t0
 
     rs, before = _station(ctx, signatures)
@@ -292,7 +300,7 @@ def run_demo(settings: DemoSettings, progress: Callable[[str], None] = print) ->
     pmap = pool.map if pool is not None else map
     try:
         t1 = time.perf_counter()
-        written = write_programs(setup, result, signatures, pmap=pmap)
+        written = write_programs(setup, result, signatures, pmap=pmap, contexts=contexts)
         after_eval = written.schedule
         timings["write_s"] = time.perf_counter() - t1
         progress(
@@ -315,7 +323,9 @@ def run_demo(settings: DemoSettings, progress: Callable[[str], None] = print) ->
             result,
             list(runs["before"].values()),
             list(runs["after"].values()),
-            lambda capped: _run_capped(setup, capped, signatures, deadline, pmap, progress),
+            lambda capped: _run_capped(
+                setup, capped, signatures, contexts, deadline, pmap, progress
+            ),
             progress,
             cut_loop=lambda cap: solve_peak_by_resimulation(
                 rs,

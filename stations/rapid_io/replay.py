@@ -333,10 +333,14 @@ class RetimeJob:
     program: Program
     durations_s: dict[str, float]
     signatures: dict[str, Any]
+    contexts: dict[str, Any] | None = None
 
 
 def retime_job(job: RetimeJob) -> RetimedProgram:
-    """The robot's module re-timed, each stretched operation refined by re-planning it."""
+    """The robot's module re-timed, each stretched operation refined by re-planning it, from
+    the start configurations ``job.contexts`` gives (every operation's, as the signature
+    batch prepared them on the same evaluator: :attr:`sigfit.batch.BatchResult.contexts`), or
+    else prepared here (one plan of the whole program)."""
     ev = PipelineEvaluator(job.model, job.tool, datasets=("simulated",))
     ops = sigfit_operations(job.program)
     stretched = [
@@ -346,11 +350,13 @@ def retime_job(job: RetimeJob) -> RetimedProgram:
         and job.durations_s.get(o.operation_id, 0.0)
         > job.signatures[o.operation_id].d_min_s * (1.0 + 1e-4)
     ]
-    ctx = (
-        dict(zip((o.operation_id for o in ops), ev.prepare(job.program, ops), strict=True))
-        if stretched
-        else {}
-    )
+    given = job.contexts or {}
+    if not stretched:
+        ctx = {}
+    elif all(o.operation_id in given for o in ops):
+        ctx = given
+    else:
+        ctx = dict(zip((o.operation_id for o in ops), ev.prepare(job.program, ops), strict=True))
 
     def plan(op, parameter, value):
         return ev.planned_duration_s(op, ctx[op.operation_id], parameter, value)
@@ -382,6 +388,7 @@ def write_programs(
     *,
     pmap: Pmap = map,
     release_s: Mapping[str, float] | None = None,
+    contexts: Mapping[str, Any] | None = None,
 ) -> WrittenPrograms:
     """Speed data for the result's durations, one module per robot, parsed again, and the
     written programs' schedule.
@@ -391,6 +398,10 @@ def write_programs(
         pmap: a map over jobs (a process pool's, or the builtin).
         release_s: no operation starts before this [s] (a capped result's ``starts_s``);
             None: earliest starts.
+        contexts: by move operation id, the start configurations the signature batch
+            prepared for these very programs on the same robot models
+            (:attr:`sigfit.batch.BatchResult.contexts`); None, or a robot without all of its
+            operations there: each robot's program is planned once to find them.
 
     Raises:
         RetimeError: an operation no setting brings within 2 % of d_i (before any module is
@@ -411,6 +422,7 @@ def write_programs(
                 r.program,
                 {k: v for k, v in result.durations_s.items() if k in ids},
                 {k: v for k, v in signatures.items() if k in ids},
+                None if contexts is None else dict(contexts),
             )
         )
     written: dict[str, Program] = {}

@@ -10,6 +10,7 @@ import textwrap
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from sigfit import SignatureLibrary, SweepError, SyntheticEvaluator
@@ -48,6 +49,24 @@ def test_process_pool_equals_in_process(reference, tmp_path):
     result = _batch(tmp_path / "lib.h5", workers=2)
     assert result.library == reference
     assert SignatureLibrary.load(tmp_path / "lib.h5") == reference
+
+
+def test_contexts_are_the_evaluators_own(tmp_path):
+    """BatchResult.contexts: by operation id, what ``evaluator.prepare`` gives for each
+    program (computed independently here), in-process and from the pool alike."""
+    from sigfit import operations
+
+    ev = SyntheticEvaluator()
+    expected = {}
+    for prog in PROGRAMS:
+        ops = operations(prog)
+        expected.update(zip((o.operation_id for o in ops), ev.prepare(prog, ops), strict=True))
+    for workers in (1, 2):
+        result = _batch(tmp_path / f"lib{workers}.h5", workers=workers)
+        assert result.contexts.keys() == expected.keys()
+        for k, c in expected.items():
+            got = result.contexts[k]  # the synthetic context: a tuple of arrays
+            assert len(got) == len(c) and all(map(np.array_equal, got, c))
 
 
 def test_killed_and_resumed_equals_uninterrupted(reference, tmp_path):
