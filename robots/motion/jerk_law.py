@@ -127,7 +127,16 @@ class _GridLP:
     """
 
     def __init__(
-        self, s, d1, d2, d3, lim: MoveLimits, x_top, from_rest: bool, second_order: bool = False
+        self,
+        s,
+        d1,
+        d2,
+        d3,
+        lim: MoveLimits,
+        x_top,
+        from_rest: bool,
+        node_rows,
+        second_order: bool = False,
     ) -> None:
 
         n, dof = len(s) - 1, d1.shape[1]
@@ -194,12 +203,10 @@ class _GridLP:
                 cap,
             )
         nodes = np.arange(nx)
-        amax = np.broadcast_to(lim.max_acceleration_rad_s2 * NODE_SHARE, d1.shape)
-        add([(X + nodes, d2), (U + nodes, d1)], -amax, amax)
-        if lim.torque is not None:
-            ta, tb, lower, upper = lim.torque.at(s)
-            share = NODE_SHARE * TORQUE_CHECK_SHARE
-            add([(X + nodes, tb), (U + nodes, ta)], share * lower, share * upper)
+        cx, cu, lower, upper = node_rows
+        for j in range(0, cx.shape[1], dof):  # the acceleration rows, then the torque rows
+            b = slice(j, j + dof)
+            add([(X + nodes, cx[:, b]), (U + nodes, cu[:, b])], lower[:, b], upper[:, b])
         if second_order:
             self.jerk_rows = np.zeros(0, np.int32)
         else:
@@ -279,9 +286,10 @@ class _GridLP:
             # only the rows whose range moves (SciPy's bindings set one row per call; an
             # unchanged row's call would set what it has, ~13 % of them on Station A)
             changed = bound != self.jerk_bound
-            rows, bounds = self.jerk_rows[changed].tolist(), bound[changed].tolist()
-            for row, b in zip(rows, bounds, strict=True):
-                h.changeRowBounds(row, -b, b)
+            rows, bounds = self.jerk_rows[changed].tolist(), bound[changed]
+            # the calls through map, not a Python loop: 12 % less time for the same calls
+            for _ in map(h.changeRowBounds, rows, (-bounds).tolist(), bounds.tolist()):
+                pass
             self.jerk_bound = bound
         if outer:
             added = self._add_outer_time(np.sqrt(x_upper))
@@ -380,9 +388,10 @@ def grid_law(
         x_top[-1] = 0.0
         x_cap = x_top[0]
         x_top[0] = 0.0 if from_rest else min(x_cap, v_start**2)
-        x_mvc = _velocity_curve(s, d1, d2, lim, x_top)
-        lp2 = _GridLP(s, d1, d2, d3, lim, x_top, from_rest, second_order=True)
-        lp = _GridLP(s, d1, d2, d3, lim, x_top, from_rest)
+        rows = _node_rows(s, d1, d2, lim)
+        x_mvc = _velocity_curve(*rows, x_top)
+        lp2 = _GridLP(s, d1, d2, d3, lim, x_top, from_rest, rows, second_order=True)
+        lp = _GridLP(s, d1, d2, d3, lim, x_top, from_rest, rows)
         lp.x_cap = lp2.x_cap = x_cap
         if cache is not None:
             cache[key] = (s, dl, x_top, x_mvc, lp2, lp)
@@ -431,25 +440,38 @@ def _passes(lp: _GridLP, sigma, sigma0, s, dl, from_rest: bool, outer: bool):
     return best
 
 
-def _velocity_curve(s, d1, d2, lim: MoveLimits, x_top) -> np.ndarray:
-    """The largest x = ṡ² at each node for which some s̈ keeps every acceleration and torque
-    row there (the maximum velocity curve; NODE_SHARE of the limits, as the LP), by bisection
-    on x ∈ [0, x_top] (the rows' feasible x form an interval that contains 0)."""
+def _node_rows(s, d1, d2, lim: MoveLimits):
+    """The rows of the law at its nodes, which involve (x_i, u_i) only: the acceleration rows
+    |q′u + q″x| ≤ a_max, then (with a torque bound) the torque rows lower ≤ a·u + b·x ≤
+    upper, at NODE_SHARE of the limits. Returns their coefficients of x and u and their
+    ranges (cx, cu, lower, upper), each of shape (n_nodes, rows), for the LPs and the
+    maximum velocity curve alike."""
     amax = np.broadcast_to(lim.max_acceleration_rad_s2 * NODE_SHARE, d1.shape)
     cu, cx, lo, hi = [d1], [d2], [-amax], [amax]
     if lim.torque is not None:
         ta, tb, lower, upper = lim.torque.at(s)
         share = NODE_SHARE * TORQUE_CHECK_SHARE
         cu, cx, lo, hi = cu + [ta], cx + [tb], lo + [share * lower], hi + [share * upper]
-    cu, cx, lo, hi = (np.concatenate(v, axis=1) for v in (cu, cx, lo, hi))  # (n, rows)
+    return tuple(np.concatenate(v, axis=1) for v in (cx, cu, lo, hi))
+
+
+def _velocity_curve(cx, cu, lo, hi, x_top) -> np.ndarray:
+    """The largest x = ṡ² at each node for which some s̈ keeps every row of
+    :func:`_node_rows` there (the maximum velocity curve), by bisection on x ∈ [0, x_top]
+    (the rows' feasible x form an interval that contains 0)."""
     free = np.abs(cu) < 1e-12
     safe = np.where(free, 1.0, cu)
+    any_free = bool(np.any(free))
 
     def feasible(x):
-        a, b = (lo - cx * x[:, None]) / safe, (hi - cx * x[:, None]) / safe
-        u_lo = np.where(free, -np.inf, np.minimum(a, b)).max(axis=1)
-        u_hi = np.where(free, np.inf, np.maximum(a, b)).min(axis=1)
-        fixed = np.where(free, (lo <= cx * x[:, None]) & (cx * x[:, None] <= hi), True)
+        cxx = cx * x[:, None]
+        a, b = (lo - cxx) / safe, (hi - cxx) / safe
+        u_lo, u_hi = np.minimum(a, b), np.maximum(a, b)
+        if not any_free:  # every row bounds u (the usual case): no row is a bound on x
+            return u_lo.max(axis=1) <= u_hi.min(axis=1)
+        u_lo = np.where(free, -np.inf, u_lo).max(axis=1)
+        u_hi = np.where(free, np.inf, u_hi).min(axis=1)
+        fixed = np.where(free, (lo <= cxx) & (cxx <= hi), True)
         return (u_lo <= u_hi) & np.all(fixed, axis=1)
 
     top = np.minimum(x_top, 1e6)

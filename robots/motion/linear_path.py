@@ -154,7 +154,7 @@ class LinearPath:
         corner = ~line
         if np.any(corner):
             k = idx[corner]
-            a, b, _, _ = self._blend(s[corner], k)
+            a, b = self._blend(s[corner], k)
             rr = self.radii[k][:, None]
             pb = self.points[k + 1]
             u1 = (pb - self.points[k]) / self.lengths[k][:, None]
@@ -168,18 +168,23 @@ class LinearPath:
             out[corner, :3, :3] = rb @ _exp3(ca * wb) @ _exp3(cb * wf)
         return out
 
-    def _blend(self, s: np.ndarray, k: np.ndarray):
-        """a(u), b(u) and their s-derivatives inside corner k."""
+    def _corner_u(self, s: np.ndarray, k: np.ndarray):
+        """(u, α, β, σ) of s inside corner k: u ∈ [0, 1] over its σ = e_in + e_out units,
+        α = σ/e_in, β = σ/e_out."""
         s_entry = self.s_points[k + 1] - self.e_in[k]
         sigma = self.e_in[k] + self.e_out[k]
-        u = (s - s_entry) / sigma
-        alpha = sigma / self.e_in[k]
-        beta = sigma / self.e_out[k]
-        a = _h0(u) - alpha * _h1(u)
-        b = _h5(u) + beta * _h4(u)
-        da = (_dh0(u) - alpha * _dh1(u)) / sigma
-        db = (_dh5(u) + beta * _dh4(u)) / sigma
-        return a, b, da, db
+        return (s - s_entry) / sigma, sigma / self.e_in[k], sigma / self.e_out[k], sigma
+
+    def _blend(self, s: np.ndarray, k: np.ndarray):
+        """a(u), b(u) inside corner k."""
+        u, alpha, beta, _ = self._corner_u(s, k)
+        return _h0(u) - alpha * _h1(u), _h5(u) + beta * _h4(u)
+
+    def _blend_slopes(self, s: np.ndarray, k: np.ndarray):
+        """da/ds, db/ds inside corner k (the speed limit needs these only: a separate method
+        saves it the four septics of a and b, ~30 % of its time)."""
+        u, alpha, beta, sigma = self._corner_u(s, k)
+        return (_dh0(u) - alpha * _dh1(u)) / sigma, (_dh5(u) + beta * _dh4(u)) / sigma
 
     def speed_limit(self, s: np.ndarray) -> np.ndarray:
         """Largest ṡ that keeps TCP speed ≤ v_tcp and reorientation ≤ v_ori [units/s].
@@ -197,7 +202,7 @@ class LinearPath:
         corner = kind == 1
         if np.any(corner):
             k = idx[corner]
-            _, _, da, db = self._blend(s[corner], k)
+            da, db = self._blend_slopes(s[corner], k)
             rr = self.radii[k]
             pb = self.points[k + 1]
             u1 = (pb - self.points[k]) / self.lengths[k][:, None]
