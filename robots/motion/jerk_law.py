@@ -249,17 +249,19 @@ class _GridLP:
             (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
             shape=(count, n_var),
         ).tocsc()
+        # the vectors as lists: the bindings copy them element by element, a list in about
+        # half the time of an array (1.7 ms less per LP on Station A's R4); the same doubles
         lp = highspy.HighsLp()
         lp.num_col_, lp.num_row_ = n_var, count
-        lp.col_cost_ = np.r_[-self.weight, np.zeros(nx)]
-        lp.col_lower_ = np.r_[np.zeros(nx), np.full(nx, -highspy.kHighsInf)]
-        lp.col_upper_ = np.r_[x_top, np.full(nx, highspy.kHighsInf)]
-        lp.row_lower_ = np.maximum(np.concatenate(lo), -highspy.kHighsInf)
-        lp.row_upper_ = np.minimum(np.concatenate(hi), highspy.kHighsInf)
+        lp.col_cost_ = np.r_[-self.weight, np.zeros(nx)].tolist()
+        lp.col_lower_ = np.r_[np.zeros(nx), np.full(nx, -highspy.kHighsInf)].tolist()
+        lp.col_upper_ = np.r_[x_top, np.full(nx, highspy.kHighsInf)].tolist()
+        lp.row_lower_ = np.maximum(np.concatenate(lo), -highspy.kHighsInf).tolist()
+        lp.row_upper_ = np.minimum(np.concatenate(hi), highspy.kHighsInf).tolist()
         lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-        lp.a_matrix_.start_ = a.indptr
-        lp.a_matrix_.index_ = a.indices
-        lp.a_matrix_.value_ = a.data
+        lp.a_matrix_.start_ = a.indptr.tolist()
+        lp.a_matrix_.index_ = a.indices.tolist()
+        lp.a_matrix_.value_ = a.data.tolist()
         h = highspy._Highs()
         h.setOptionValue("output_flag", False)
         h.setOptionValue("threads", 1)
@@ -539,14 +541,15 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, spline, lim: MoveLi
         + 6.0 * q3 * (sd * sd * sdd)[:, None]
         + q4 * (sd**4)[:, None]
     )
-    slack_j = _slack(t, q4t)
+    spacing = _spacing(t)
+    slack_j = _slack(spacing, q4t)
     r_j = float(np.max((np.abs(qddd) + slack_j) / lim.max_jerk_rad_s3))
-    slack_a = _slack(t, qddd)
+    slack_a = _slack(spacing, qddd)
     r_a = float(np.max((np.abs(qdd) + slack_a) / lim.max_acceleration_rad_s2))
-    slack_v = _slack(t, qdd)
+    slack_v = _slack(spacing, qdd)
     r_v = float(np.max((np.abs(qd) + slack_v) / lim.max_velocity_rad_s))
     r_t = 0.0 if lim.torque is None else lim.torque.ratio(sv, sd, sdd) / TORQUE_CHECK_SHARE
-    r_p = float(np.max((sd + _slack(t, sdd[:, None])[:, 0]) / path.speed_limit(sv)))
+    r_p = float(np.max((sd + _slack(spacing, sdd[:, None])[:, 0]) / path.speed_limit(sv)))
     return max(r_v, math.sqrt(max(r_a, 0.0)), float(np.cbrt(r_j)), math.sqrt(r_t), r_p) * (1 + 1e-6)
 
 
@@ -561,14 +564,20 @@ def _check_times(t_nodes: np.ndarray) -> np.ndarray:
     return np.concatenate([k * (h / m)[interval] + t_nodes[:-1][interval], t_nodes[-1:]])
 
 
-def _slack(t: np.ndarray, derivative: np.ndarray) -> np.ndarray:
-    """What a quantity can move between a sample and its neighbours, given its derivative at
-    the samples (shape (n, dof)): the largest |derivative| of the sample and its two
-    neighbours × 1.5 × the longer of its two spacings / 2. Local, so that the short intervals
-    next to a stop, where the snap is large but the samples are dense, do not set the slack
-    of the whole law."""
-    d = np.abs(derivative)
-    near = np.maximum(d, np.maximum(np.r_[d[:1], d[:-1]], np.r_[d[1:], d[-1:]]))
+def _spacing(t: np.ndarray) -> np.ndarray:
+    """The longer of each sample's two spacings [s] (the first and last sample: their one)."""
     gaps = np.diff(t)
-    spacing = np.maximum(np.r_[gaps[:1], gaps], np.r_[gaps, gaps[-1:]])
+    return np.maximum(np.concatenate([gaps[:1], gaps]), np.concatenate([gaps, gaps[-1:]]))
+
+
+def _slack(spacing: np.ndarray, derivative: np.ndarray) -> np.ndarray:
+    """What a quantity can move between a sample and its neighbours, given its derivative at
+    the samples (shape (n, dof)) and the samples' :func:`_spacing`: the largest |derivative|
+    of the sample and its two neighbours × 1.5 × the longer of its two spacings / 2. Local,
+    so that the short intervals next to a stop, where the snap is large but the samples are
+    dense, do not set the slack of the whole law."""
+    d = np.abs(derivative)
+    near = d.copy()
+    np.maximum(near[1:], d[:-1], out=near[1:])
+    np.maximum(near[:-1], d[1:], out=near[:-1])
     return 0.75 * spacing[:, None] * near
