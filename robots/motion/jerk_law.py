@@ -17,7 +17,10 @@ which is linear in (x, u) once ṡ is replaced by an upper bound σ ≥ ṡ of i
 jerk-free optimum on TOPP-RA's discretisation of the same grid and is then moved towards
 the last law
 (σ = min(σ_mvc, (1 + GROWTH·DECAY^k)·ṡ), σ_mvc the maximum velocity curve, an upper bound of
-every law), keeping the fastest. A start or stop at rest cannot have u linear
+every law), keeping the fastest. Of a node's acceleration and torque rows, which involve
+(x_i, u_i) only, both LPs hold those that bound the node's polygon in that plane with
+0 ≤ x ≤ x_top (:func:`robots.motion.half_planes.facet_rows`; ~2 of 12 on Station A): the
+rest are implied, so the feasible set is the same. A start or stop at rest cannot have u linear
 in s (s̈ ∝ s^{1/3} under constant jerk), so the first and last intervals are pure jerk phases:
 x_1 = 1.5·Δ_0·u_1 (w at node 1 is u_1/(3Δ_0)) and the mirror at the end.
 
@@ -47,6 +50,7 @@ from scipy.optimize._highspy import _core as highspy
 from scipy.sparse import coo_matrix
 
 from robots.motion.grid_profile import GridProfile
+from robots.motion.half_planes import facet_rows
 from robots.motion.linear_path import LinearPath
 from robots.motion.move_limits import MoveLimits
 from robots.motion.settings import TORQUE_CHECK_SHARE
@@ -202,11 +206,16 @@ class _GridLP:
                 -np.inf * cap,
                 cap,
             )
-        nodes = np.arange(nx)
-        cx, cu, lower, upper = node_rows
-        for j in range(0, cx.shape[1], dof):  # the acceleration rows, then the torque rows
-            b = slice(j, j + dof)
-            add([(X + nodes, cx[:, b]), (U + nodes, cu[:, b])], lower[:, b], upper[:, b])
+        # the acceleration rows, then the torque rows: those that bound their node's polygon
+        cx, cu, lower, upper, facet = node_rows
+        for j in range(0, cx.shape[1], dof):
+            node, row = np.nonzero(facet[:, j : j + dof])
+            row += j
+            add(
+                [(X + node, cx[node, row][:, None]), (U + node, cu[node, row][:, None])],
+                lower[node, row][:, None],
+                upper[node, row][:, None],
+            )
         if second_order:
             self.jerk_rows = np.zeros(0, np.int32)
         else:
@@ -392,6 +401,11 @@ def grid_law(
         x_top[0] = 0.0 if from_rest else min(x_cap, v_start**2)
         rows = _node_rows(s, d1, d2, lim)
         x_mvc = _velocity_curve(*rows, x_top)
+        # the LPs keep the rows that bound a node's polygon for the largest x bound a pass or
+        # a later start speed can give it (every pass's min(x_top, σ²) is inside it)
+        x_box = x_top.copy()
+        x_box[0] = x_box[0] if from_rest else x_cap
+        rows = (*rows, facet_rows(*rows, x_box))
         lp2 = _GridLP(s, d1, d2, d3, lim, x_top, from_rest, rows, second_order=True)
         lp = _GridLP(s, d1, d2, d3, lim, x_top, from_rest, rows)
         lp.x_cap = lp2.x_cap = x_cap
