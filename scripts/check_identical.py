@@ -9,7 +9,12 @@ scripts/check_identical.baseline.json``: its artefacts include Station A's r1 an
 re-recorded again after the cabinet electronics and brakes moved off the DC link (commit
 b22e9b0, merged with the regenerated Station A): exactly the artefacts that hold the
 ``measured`` data set differed (run r4, signatures r4, the demo's report), every plan and
-the demo's ``simulated`` library stayed bit-identical. The
+the demo's ``simulated`` library stayed bit-identical. It was re-recorded again for the
+sweep and grid-law speed work of the next stop (branch perf): the grid law's LPs hold only
+the rows that bound each node's polygon (the same feasible set; plans move at round-off,
+≤ 2.2e-8 relative in ``scripts/check_planner_identical.py``'s cases), and the sweep grids
+take the scan's settings where they lie within half a step (the signatures' points move).
+The
 first baseline (commit 5a17571, before the architecture moves) stopped matching when the
 fidelity work (torque-limited motion, data-set rules, gear loss) changed the numbers on
 purpose; before the next refactor, record a new baseline from the commit it starts at.
