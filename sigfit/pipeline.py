@@ -164,10 +164,7 @@ class PipelineEvaluator:
     def scan_duration_s(
         self, operation: Operation, context: object, parameter: str, value: float
     ) -> float:
-        from robots.motion.sampling import sampled_duration_s
-
-        tl = self._timeline(operation, context, parameter, value)[2]
-        return sampled_duration_s(tl.t, _SCAN_RATE_HZ)
+        return self._sampled_duration_s(operation, context, parameter, value, _SCAN_RATE_HZ)
 
     def planned_duration_s(
         self, operation: Operation, context: object, parameter: str, value: float
@@ -175,10 +172,13 @@ class PipelineEvaluator:
         """``plan(...).duration_s`` without sampling the trajectory (the same double,
         :func:`robots.motion.sampling.sampled_duration_s`): what the RAPID writer's refinement
         needs of each setting it tries."""
+        return self._sampled_duration_s(operation, context, parameter, value, self.sample_rate_hz)
+
+    def _sampled_duration_s(self, operation, context, parameter, value, rate_hz: float) -> float:
         from robots.motion.sampling import sampled_duration_s
 
         tl = self._timeline(operation, context, parameter, value)[2]
-        return sampled_duration_s(tl.t, self.sample_rate_hz)
+        return sampled_duration_s(tl.t, rate_hz)
 
     def plan(
         self, operation: Operation, context: object, parameter: str, value: float

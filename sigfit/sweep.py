@@ -33,14 +33,18 @@ FLAT_FRACTION = 5e-3
 # as "insensitive" instead of fitted (estimated: below 5 % there is nothing to optimise).
 _MIN_SPREAD = 0.05
 _MAX_SCAN = 24
-# Scan steps per factor ``span`` of the parameter. v_tcp and v_ori: 2 (ratio √span), because
-# their grid starts at the knee below a flat stretch (see sweep_grid), which the scan's first
-# binding points locate; with 1 step the synthetic robot's knee (at 2.0 m/s, scanned from
-# v2800) was placed at 1.27 m/s and the inversion erred by 3.5 % in the gap above it. AccSet:
-# 1 (ratio span: 100 → 40 → 20 %), because its grid starts at the program's own value and the
-# scan only finds its end. Measured on Station A's R1 and R4 with 1 step for every parameter:
-# 512 → 377 plans, every signature's R² within 0.005.
-_SCAN_STEPS_PER_SPAN = {"v_tcp": 2, "v_ori": 2, "acc": 1, "ramp": 1}
+# The parameters whose sweeps skip a flat stretch at the top and start at its knee (a
+# programmed v7000 that the joints cap; see sweep_grid).
+_KNEE_PARAMETERS = ("v_tcp", "v_ori")
+# Scan steps per factor ``span`` of the parameter. With a knee: 2 (ratio √span), because the
+# grid starts at the knee, which the scan's first binding points locate; with 1 step the
+# synthetic robot's knee (at 2.0 m/s, scanned from v2800) was placed at 1.27 m/s and the
+# inversion erred by 3.5 % in the gap above it. AccSet: 1 (ratio span: 100 → 40 → 20 %),
+# because its grid starts at the program's own value and the scan only finds its end.
+# Measured on Station A's R1 and R4 with 1 step for every parameter: 512 → 377 plans, every
+# signature's R² within 0.005.
+_SCAN_STEPS_WITH_KNEE = 2
+_SCAN_STEPS_WITHOUT_KNEE = 1
 _MIN_POINTS_BEFORE_STOP = 6
 
 
@@ -199,10 +203,12 @@ def sweep_grid(
             scanned[p] = evaluator.scan_duration_s(operation, context, parameter, p)
         return scanned[p]
 
-    # Plan-only scan, geometric downwards (_SCAN_STEPS_PER_SPAN), until the duration reaches
-    # span·d̲ or the lowest allowed setting. Coarse on purpose (the planner's time dominates a
-    # sweep): between scan points d(p) is smooth and is interpolated in (log d, log p).
-    ratio = span ** (1.0 / _SCAN_STEPS_PER_SPAN[parameter])
+    # Plan-only scan, geometric downwards (_SCAN_STEPS_WITH/WITHOUT_KNEE), until the duration
+    # reaches span·d̲ or the lowest allowed setting. Coarse on purpose (the planner's time
+    # dominates a sweep): between scan points d(p) is smooth and is interpolated in
+    # (log d, log p).
+    knee = parameter in _KNEE_PARAMETERS
+    ratio = span ** (1.0 / (_SCAN_STEPS_WITH_KNEE if knee else _SCAN_STEPS_WITHOUT_KNEE))
     scan_p, scan_d = [p_ref], [scan(p_ref)]
     while len(scan_p) < _MAX_SCAN and scan_p[-1] > p_low and scan_d[-1] < span * scan_d[0]:
         scan_p.append(p_low if scan_p[-1] / ratio < p_low * (1 + 1e-9) else scan_p[-1] / ratio)
@@ -225,7 +231,7 @@ def sweep_grid(
     # points on a flat stretch and write an absurd speed back). Only the velocities have such
     # flat stretches; for AccSet the program's own value stays the first point.
     i_flat = 0
-    if parameter in ("v_tcp", "v_ori"):
+    if knee:
         flat = FLAT_FRACTION * d0 + evaluator.scan_resolution_s
         while i_flat + 1 < len(d_arr) and abs(d_arr[i_flat + 1] - d0) <= flat:
             i_flat += 1

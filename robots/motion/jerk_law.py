@@ -477,18 +477,18 @@ def _velocity_curve(cx, cu, lo, hi, x_top) -> np.ndarray:
     (the rows' feasible x form an interval that contains 0)."""
     free = np.abs(cu) < 1e-12
     safe = np.where(free, 1.0, cu)
+    # a row free of u bounds x only: its u-interval is (−inf, inf), set once by adding ∓inf
+    # (adding 0 leaves every other row's doubles as they are), and it is checked on x itself
+    pad = np.where(free, np.inf, 0.0)
     any_free = bool(np.any(free))
 
     def feasible(x):
         cxx = cx * x[:, None]
         a, b = (lo - cxx) / safe, (hi - cxx) / safe
-        u_lo, u_hi = np.minimum(a, b), np.maximum(a, b)
-        if not any_free:  # every row bounds u (the usual case): no row is a bound on x
-            return u_lo.max(axis=1) <= u_hi.min(axis=1)
-        u_lo = np.where(free, -np.inf, u_lo).max(axis=1)
-        u_hi = np.where(free, np.inf, u_hi).min(axis=1)
-        fixed = np.where(free, (lo <= cxx) & (cxx <= hi), True)
-        return (u_lo <= u_hi) & np.all(fixed, axis=1)
+        ok = (np.minimum(a, b) - pad).max(axis=1) <= (np.maximum(a, b) + pad).min(axis=1)
+        if any_free:
+            ok &= np.all(~free | ((lo <= cxx) & (cxx <= hi)), axis=1)
+        return ok
 
     top = np.minimum(x_top, 1e6)
     ok_top = feasible(top)
