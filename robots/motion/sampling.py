@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 
 from robots.errors import MotionError
+from robots.model.chain_kinematics import point_kinematics, supports
 from robots.model.kinematics import (
     ArmKinematics,
 )
@@ -130,11 +131,13 @@ def sample_timeline(
 def tcp_kinematics(
     pin_model, flange_frame_id: int, q, qd, qdd, tool_offset_m
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """TCP position, velocity and acceleration in the base frame from Pinocchio (exact).
+    """TCP position, velocity and acceleration in the base frame (exact).
 
-    The flange's placement, spatial velocity and classical acceleration come from
-    Pinocchio (LOCAL_WORLD_ALIGNED); the TCP is the point r = R·t_tool of the flange body:
-    v = v_f + ω×r, a = a_f + α×r + ω×(ω×r).
+    The TCP is the point t_tool of the flange body: v = v_f + ω×r, a = a_f + α×r + ω×(ω×r),
+    r = R·t_tool. For a chain of revolute joints every sample goes through the joints at once
+    (:func:`robots.model.chain_kinematics.point_kinematics`); another model goes through
+    Pinocchio sample by sample (the flange's placement, spatial velocity and classical
+    acceleration in LOCAL_WORLD_ALIGNED). Both give the same numbers to round-off.
 
     Args:
         pin_model: the Pinocchio model; ``flange_frame_id`` its flange frame.
@@ -145,6 +148,13 @@ def tcp_kinematics(
     Returns:
         (position [m], velocity [m/s], acceleration [m/s²]), each (n_samples, 3).
     """
+    if supports(pin_model):
+        return point_kinematics(pin_model, flange_frame_id, q, qd, qdd, tool_offset_m)
+    return _tcp_kinematics_per_sample(pin_model, flange_frame_id, q, qd, qdd, tool_offset_m)
+
+
+def _tcp_kinematics_per_sample(pin_model, flange_frame_id: int, q, qd, qdd, tool_offset_m):
+    """:func:`tcp_kinematics` through Pinocchio, one sample at a time."""
     model = pin_model
     data = model.createData()
     fid = flange_frame_id
