@@ -44,8 +44,10 @@ REFINE_TOLERANCE = 0.005
 #: error (2 %: the issue's bound; a setting that misses it would make the optimiser's
 #: energy and the program's behaviour disagree).
 DURATION_TOLERANCE = 0.02
-#: Plans per operation at most: a secant start, up to 6 to bracket, then bisection steps
-#: that halve log(value) (24 reach a 1e-6 bracket from a factor-2 one with room to spare).
+#: Plans per operation at most: Newton steps that bracket the target (their step doubles
+#: each time, so a factor 1e3 of the setting is bracketed within ~6), then secant steps with
+#: a bisection at least every second plan (the rest halve a factor-2 bracket ~9 times; a
+#: step of the planned duration is named long before that matters, see retime_operation).
 MAX_REFINE_PLANS = 24
 # A bracket narrower than this in log(value) holds a step of the planned duration: no
 # setting lies between its ends (relative 1e-7: far below any speed data RAPID can write).
@@ -89,12 +91,15 @@ def refine_setting(
 
     Never above the target (when a setting reaches it), so that the written station cannot
     miss the deadline the optimiser met. The planned duration falls as the setting rises,
-    up to the small steps a time law still has (robots/motion/MOTION.md); the search keeps a
-    bracket (a faster setting with d <= target, a slower one with d > target), so a step
-    cannot lose it: bracket from the signature's inversion ``value0`` (geometric steps, the
-    duration taken as ∝ 1/value), then false position on log(value) guarded by bisection,
-    until the best duration is within ``tolerance`` below the target or the bracket has
-    shrunk onto a step. The caller decides whether the result is good enough.
+    up to the small steps a time law still has (robots/motion/MOTION.md). The search starts
+    at the signature's inversion ``value0`` and aims at the middle of the accepted window
+    [target·(1 − tolerance), target]: Newton steps in (log value, log d), the slope taken from
+    the two nearest plans (−1 at first: d ∝ 1/value), doubled while they stay on one side of
+    the target, until a faster setting (d <= target) and a slower one (d > target) bracket it;
+    then the secant of the bracket's ends, with a bisection whenever the same end was kept
+    twice, so that the bracket at least halves every two plans and cannot be lost. It stops
+    once the best duration is in the window or the bracket has shrunk onto a step. The
+    caller decides whether the result is good enough.
 
     Args:
         plan: ``plan(value) -> planned duration [s]`` of the operation.
@@ -104,64 +109,73 @@ def refine_setting(
     """
     n = 0
     best: tuple[float, float] | None = None  # (value, d), d <= target, the largest d
+    x_lo, x_hi = math.log(lo), math.log(hi)
+    log_aim = math.log(target_s * (1.0 - 0.5 * tolerance))
 
-    def planned(v: float) -> float:
+    def planned(x: float, v: float | None = None) -> tuple[float, float]:
+        """(x, d) of the setting e^x, or of ``v`` itself (x = log v) where given."""
         nonlocal n, best
         n += 1
         # exp(log lo) can fall an ulp below lo (exp(log 20) = 19.999999999999996, below
         # AccSet's 20 % floor, which MotionSettings refuses): stay within [lo, hi].
-        v = min(max(v, lo), hi)
+        if v is None:
+            v = lo if x <= x_lo else hi if x >= x_hi else min(max(math.exp(x), lo), hi)
         d = float(plan(v))
         if d <= target_s and (best is None or d > best[1]):
             best = (v, d)
-        return d
+        return x, d
 
     def done() -> bool:
         return best is not None and best[1] >= target_s * (1.0 - tolerance)
 
-    d_hi = planned(hi)
-    if d_hi > target_s:  # not even the programmed setting is that fast
-        return Refinement(hi, d_hi, n)
-    # fast = (log value, d) with d <= target; slow = one with d > target.
-    fast, slow = (math.log(hi), d_hi), None
-    value = min(max(value0, lo), hi)
-    if value < hi and not done():
-        d = planned(value)
-        if d > target_s:
-            slow = (math.log(value), d)
+    # fast: the slowest setting seen with d <= target; slow: the fastest with d > target
+    fast: tuple[float, float] | None = None
+    slow: tuple[float, float] | None = None
+    last: tuple[float, float] | None = None
+    kept = ""  # the bracket end the last plan did not replace
+    growth = 1.0
+    value = min(max(value0, lo), hi) if value0 > 0.0 else hi
+    x = math.log(value)
+    while n < MAX_REFINE_PLANS:
+        # the inversion's own value first, exactly (not e^(log v), an ulp off)
+        point = planned(x, value if n == 0 else None)
+        if point[1] <= target_s:
+            replaced, fast = "fast", point if fast is None or point[0] < fast[0] else fast
         else:
-            fast = (math.log(value), d)
-    n_bracket = 0
-    while slow is None and not done() and n < MAX_REFINE_PLANS:
-        if fast[0] <= math.log(lo) + 1e-12:
+            replaced, slow = "slow", point if slow is None or point[0] > slow[0] else slow
+        if done():
+            break
+        if fast is None and point[0] >= x_hi:
+            return Refinement(hi, point[1], n)  # not even the programmed setting is that fast
+        if slow is None and point[0] <= x_lo:
             return Refinement(*best, n)  # even the slowest setting is faster than d_i
-        # d ∝ 1/value would put d_i at value·d/target; go 20 % further, doubling the
-        # overshoot each time the guess is still too fast.
-        overshoot = 0.2 * 2.0**n_bracket
-        n_bracket += 1
-        x = max(math.log(lo), fast[0] - math.log(target_s / fast[1]) - overshoot)
-        d = planned(math.exp(x))
-        if d > target_s:
-            slow = (x, d)
+        if fast is not None and slow is not None:
+            width = fast[0] - slow[0]
+            if width < _STEP_LOG_WIDTH:
+                break  # a step of the planned duration: nothing in between
+            f_fast, f_slow = math.log(fast[1]) - log_aim, math.log(slow[1]) - log_aim
+            x = fast[0] - f_fast * width / (f_fast - f_slow) if f_slow > f_fast else math.nan
+            if kept == ("fast" if replaced == "slow" else "slow") or not (slow[0] < x < fast[0]):
+                x = 0.5 * (slow[0] + fast[0])  # the same end kept twice, or off the bracket
+            kept = "fast" if replaced == "slow" else "slow"
         else:
-            fast = (x, d)
-    while slow is not None and not done() and n < MAX_REFINE_PLANS:
-        width = fast[0] - slow[0]
-        if width < _STEP_LOG_WIDTH:
-            break  # a step of the planned duration: nothing in between
-        # False position on (log value, d − target), kept off the ends by a bisection guard.
-        f_fast, f_slow = fast[1] - target_s, slow[1] - target_s
-        x = fast[0] - f_fast * width / (f_fast - f_slow)
-        if not slow[0] + 0.1 * width <= x <= fast[0] - 0.1 * width:
-            x = 0.5 * (slow[0] + fast[0])
-        d = planned(math.exp(x))
-        if d > target_s:
-            slow = (x, d)
-        else:
-            fast = (x, d)
+            # Newton in (log value, log d): the slope from the last two plans where they
+            # differ, else d ∝ 1/value; the step doubles while no bracket is found
+            slope = -1.0
+            if last is not None and point[0] != last[0] and point[1] != last[1]:
+                slope = (math.log(point[1]) - math.log(last[1])) / (point[0] - last[0])
+            slope = min(slope, -0.05)  # falling, and no vanishing slope (a flat stretch)
+            step = (log_aim - math.log(point[1])) / slope
+            if last is not None:
+                growth *= 2.0
+            x = min(max(point[0] + growth * step, x_lo), x_hi)
+        last = point
     bracket = None
-    if slow is not None:
+    if slow is not None and fast is not None:
         bracket = ((math.exp(fast[0]), fast[1]), (math.exp(slow[0]), slow[1]))
+    if best is None:  # every plan slower than d_i, the programmed setting not yet among them
+        x, d = planned(x_hi)
+        return Refinement(hi, d, n, bracket) if best is None else Refinement(*best, n, bracket)
     return Refinement(best[0], best[1], n, bracket)
 
 

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from robots.rapid import parse_file
 from sigfit.operation import operations
@@ -136,3 +138,61 @@ def test_the_slowest_setting_is_asked_for_as_itself():
     assert min(asked) >= 20.0
     assert r.value == 20.0
     assert r.planned_duration_s == pytest.approx(plan(20.0), abs=0.0)
+
+
+@pytest.mark.parametrize("bias", [1.0, 0.8, 1.3])
+def test_few_plans_from_a_fair_inversion(bias):
+    # The refinement aims at the middle of its window with Newton steps in log-log, then the
+    # bracket's secant: on the model (d ∝ 1/v plus ramps, 1 ms steps) it needs 2 plans when
+    # the inversion is exact and 4 at most when it is 20–30 % off, over 200 targets (the
+    # earlier false position kept 10 % of the bracket away from its ends and crept: 10.5 plans
+    # on average from an exact inversion). The bound 5 leaves one plan of room.
+    d_fast = planned_duration_s(2.5)
+    n_plans = []
+    for target in np.geomspace(d_fast * 1.001, planned_duration_s(0.05), 200):
+        v0 = bias * L_M / max(target - RAMP_S, 1e-3)
+        r = refine_setting(planned_duration_s, v0, float(target), 0.05, 2.5)
+        assert min(target * 0.995, target - SAMPLE_S) <= r.planned_duration_s <= target
+        n_plans.append(r.n_plans)
+    assert max(n_plans) <= 5
+
+
+@given(
+    scale=st.floats(0.2, 5.0),
+    power=st.floats(0.3, 2.5),
+    base=st.floats(0.0, 1.0),
+    jump=st.floats(0.0, 0.3),
+    v_jump=st.floats(0.06, 2.4),
+    bias=st.floats(0.3, 3.0),
+    where=st.floats(0.0, 1.0),
+)
+def test_any_falling_duration_is_met_from_below_or_named_a_step(
+    scale, power, base, jump, v_jump, bias, where
+):
+    # d(v) = scale/v^power + base, sampled at 1 ms, with a step of ``jump`` below v_jump: any
+    # target between d(hi) and d(lo) is met within the window from below, or the result is
+    # the faster side of a step the bracket holds (nothing between its ends), never above
+    # the target, within MAX_REFINE_PLANS.
+    lo, hi = 0.05, 2.5
+
+    def plan(v):
+        d = scale / v**power + base + (jump if v < v_jump else 0.0)
+        return math.ceil(d / SAMPLE_S) * SAMPLE_S
+
+    d_hi, d_lo = plan(hi), plan(lo)
+    target = d_hi + where * (d_lo - d_hi)
+    v0 = min(max(bias * (scale / max(target - base, 1e-3)) ** (1.0 / power), lo), hi)
+    r = refine_setting(plan, v0, target, lo, hi)
+    assert r.n_plans <= MAX_REFINE_PLANS + 1
+    assert r.planned_duration_s == plan(r.value)
+    if d_hi > target:
+        assert r.value == hi
+        return
+    assert r.planned_duration_s <= target
+    if r.planned_duration_s < min(target * 0.995, target - SAMPLE_S):
+        # only across a step of the planned duration (the 1 ms samples or the jump): the
+        # bracket holds the target, and has shrunk onto the step or used up its plans
+        assert r.bracket is not None
+        (v_fast, d_fast), (v_slow, d_slow) = r.bracket
+        assert d_fast <= target < d_slow
+        assert math.log(v_fast / v_slow) < 1e-6 or r.n_plans >= MAX_REFINE_PLANS
