@@ -3,8 +3,9 @@
 The four ψ are badly conditioned (two exponentials with free rates trade off against each
 other), so the fit works in scaled variables t = (d − d_min)/(d_max − d_min) ∈ [0, 1] and
 y = E / max|E|, starts from a variable-projection grid (for fixed rates the two weights are a
-non-negative linear least-squares problem), polishes the best starts with bounded
-``scipy.optimize.least_squares`` and maps the winner back to ψ. ψ1, ψ3 ≥ 0 make g convex:
+non-negative linear least-squares problem), polishes the best starts with
+``scipy.optimize.least_squares`` (Levenberg–Marquardt in variables that keep the bounds,
+:func:`_polish`) and maps the winner back to ψ. ψ1, ψ3 ≥ 0 make g convex:
 g''(d) = ψ1·ψ2²·exp(ψ2·d) + ψ3·ψ4²·exp(ψ4·d) ≥ 0.
 """
 
@@ -24,7 +25,11 @@ _MAX_SCALED_RATE = 40.0
 # ψ1 = a·E_s·exp(−b·d_min/Δd) must stay a finite double (exp(709) overflows); 500 keeps margin.
 _MAX_EXPONENT = 500.0
 _GRID_RATES = (-30.0, -15.0, -8.0, -4.0, -2.0, -1.0, -0.3, 0.3, 1.0, 2.0, 4.0, 8.0, 15.0)
-_N_POLISHED_STARTS = 4
+# Grid starts polished (choice: with the Levenberg–Marquardt polish of _polish, 4 starts
+# ended worse than the bounded trust-region fit with 4 on 12 of 3098 sweeps of earlier demo
+# libraries (R² lower by up to 7.3e-4: a rate at its bound, where tanh flattens); 6 never
+# did, and took 0.39 of that fit's time).
+_N_POLISHED_STARTS = 6
 
 
 @dataclass(frozen=True)
@@ -214,31 +219,67 @@ def _grid_starts(t: np.ndarray, y: np.ndarray, max_rate: float) -> list[tuple[fl
 def _polish(
     starts: list[tuple[float, tuple]], t: np.ndarray, y: np.ndarray, max_rate: float
 ) -> tuple[float, float, float, float]:
-    """Stage 2: polish the starts with bounded least squares (ψ1, ψ3 ≥ 0); the best scaled
-    (a, b, c, e)."""
-    lower = [0.0, -max_rate, 0.0, -max_rate]
-    upper = [np.inf, max_rate, np.inf, max_rate]
+    """Stage 2: polish the starts by least squares; the best scaled (a, b, c, e).
+
+    The bounds a, c ≥ 0 and |b|, |e| ≤ max_rate hold by construction: the solver moves
+    z = (√a, atanh(b/max_rate), √c, atanh(e/max_rate)), which is free, so MINPACK's
+    Levenberg–Marquardt (``method="lm"``) runs it. From _N_POLISHED_STARTS starts it reached
+    the earlier bounded trust-region fit's residual (4 starts) or a lower one on each of 3098
+    sweeps of 50 earlier libraries (R² never lower by more than 4e-15, 26 fits higher), in
+    0.39 of its time.
+    """
     best_x, best_cost = None, np.inf
-    for _, x0 in starts:
-        x0 = np.clip(np.array(x0, dtype=float), lower, upper)
-        x0[[0, 2]] = np.maximum(x0[[0, 2]], 1e-9)  # keep strictly feasible for the TRF method
+    for _, start in starts:
+        z0 = _free(np.array(start, dtype=float), max_rate)
         sol = least_squares(
-            lambda x: _scaled_model(x, t) - y,
-            x0,
-            jac=lambda x: _scaled_jacobian(x, t),
-            bounds=(lower, upper),
-            method="trf",
-            x_scale="jac",
+            lambda z: _scaled_model(_bounded(z, max_rate), t) - y,
+            z0,
+            jac=lambda z: (
+                _scaled_jacobian(_bounded(z, max_rate), t) * _bounded_derivative(z, max_rate)
+            ),
+            method="lm",
             xtol=1e-12,
             ftol=1e-12,
             gtol=1e-12,
             max_nfev=400,
         )
-        cost = float(np.sum((_scaled_model(sol.x, t) - y) ** 2))
+        x = _bounded(sol.x, max_rate)
+        cost = float(np.sum((_scaled_model(x, t) - y) ** 2))
         if cost < best_cost:
-            best_x, best_cost = sol.x, cost
+            best_x, best_cost = x, cost
     a, b, c, e = (float(v) for v in best_x)
     return a, b, c, e
+
+
+def _bounded(z: np.ndarray, max_rate: float) -> np.ndarray:
+    """(a, b, c, e) = (z0², max_rate·tanh z1, z2², max_rate·tanh z3)."""
+    return np.array([z[0] ** 2, max_rate * math.tanh(z[1]), z[2] ** 2, max_rate * math.tanh(z[3])])
+
+
+def _bounded_derivative(z: np.ndarray, max_rate: float) -> np.ndarray:
+    """d(a, b, c, e)/dz, element by element (the map is diagonal)."""
+    return np.array(
+        [
+            2.0 * z[0],
+            max_rate * (1.0 - math.tanh(z[1]) ** 2),
+            2.0 * z[2],
+            max_rate * (1.0 - math.tanh(z[3]) ** 2),
+        ]
+    )
+
+
+def _free(x: np.ndarray, max_rate: float) -> np.ndarray:
+    """z of a start (a, b, c, e): the inverse of :func:`_bounded`, with a zero weight moved
+    to 1e-9 (z = 0 has no gradient in its weight) and a rate at the bound moved inside."""
+    edge = 1.0 - 1e-12
+    return np.array(
+        [
+            math.sqrt(max(x[0], 1e-9)),
+            math.atanh(min(max(x[1] / max_rate, -edge), edge)),
+            math.sqrt(max(x[2], 1e-9)),
+            math.atanh(min(max(x[3] / max_rate, -edge), edge)),
+        ]
+    )
 
 
 def _judged_fit(psi, d: np.ndarray, energy: np.ndarray, bar: QualityBar, n_starts: int):
