@@ -24,6 +24,13 @@ rest are implied, so the feasible set is the same. A start or stop at rest canno
 in s (s̈ ∝ s^{1/3} under constant jerk), so the first and last intervals are pure jerk phases:
 x_1 = 1.5·Δ_0·u_1 (w at node 1 is u_1/(3Δ_0)) and the mirror at the end.
 
+The first jerk pass starts from the second-order LP's optimal basis (:meth:`_GridLP.
+start_from`: the same columns and node rows, its statuses copied; HiGHS completes the count),
+not from HiGHS's slack basis: ~230 dual simplex iterations instead of ~820 on Station A's R4.
+The jerk passes price by Devex: from a basis other than the slack one, dual steepest edge first
+computes its exact weights, which cost more than its better steps save here. Later passes start
+from the last pass's basis; the law stays a function of grid_law's inputs (and ``cache``).
+
 Where no pass gives a law that passes the check (each stopped inside the path: a zero x
 costs a finite loss w·x/σ³ in the first-order objective, while the true time Δ/√x is
 infinite), the passes run again with the objective an outer approximation of the time
@@ -168,6 +175,8 @@ class _GridLP:
             return r.ravel()
 
         X, U = 0, nx
+        # the row blocks' first rows and sizes, for the start basis of :meth:`start_from`
+        self.n_equalities = self.n_caps = 0
         if second_order:
             # TOPP-RA's discretisation: u constant on each interval, x_{i+1} = x_i + 2Δ_i·u_i
             # (the linear-u dynamics of the jerk passes let the Σx optimum saw-tooth x down to
@@ -175,6 +184,7 @@ class _GridLP:
             i = np.arange(n)
             z = np.zeros((n, 1))
             add([(X + i + 1, 1.0), (X + i, -1.0), (U + i, -2.0 * dl[:, None])], z, z)
+            self.n_equalities = count
         else:
             add([(U + 0, 1.0)], [0.0], [0.0])
             add([(U + n, 1.0)], [0.0], [0.0])
@@ -193,6 +203,7 @@ class _GridLP:
             if from_rest:
                 add([(X + 1, 1.0), (U + 1, -1.5 * dl[0])], [0.0], [0.0])
             add([(X + n - 1, 1.0), (U + n - 1, 1.5 * dl[-1])], [0.0], [0.0])
+            self.n_equalities = count
             # the speed cap at mid-interval too: x there is (x_i + x_{i+1})/2 + (u_i − u_{i+1})Δ/4,
             # above both nodes' x where u falls through the interval (the law arriving at a cap)
             cap = np.minimum(x_top[i], x_top[i + 1])[:, None]
@@ -206,8 +217,10 @@ class _GridLP:
                 -np.inf * cap,
                 cap,
             )
+            self.n_caps = count - self.n_equalities
         # the acceleration rows, then the torque rows: those that bound their node's polygon
         cx, cu, lower, upper, facet = node_rows
+        self.node_row0 = count
         for j in range(0, cx.shape[1], dof):
             node, row = np.nonzero(facet[:, j : j + dof])
             row += j
@@ -216,6 +229,7 @@ class _GridLP:
                 lower[node, row][:, None],
                 upper[node, row][:, None],
             )
+        self.n_node_rows = count - self.node_row0
         if second_order:
             self.jerk_rows = np.zeros(0, np.int32)
         else:
@@ -274,8 +288,34 @@ class _GridLP:
         h = highspy._Highs()
         h.setOptionValue("output_flag", False)
         h.setOptionValue("threads", 1)
+        if not second_order:
+            # Devex dual pricing: from :meth:`start_from`'s basis (not HiGHS's slack one) dual
+            # steepest edge first computes its exact edge weights, which cost more than its
+            # better steps save here (grid_law ~14 % less CPU on the 40 replayed R4 laws)
+            h.setOptionValue("simplex_dual_edge_weight_strategy", 1)
         h.passModel(lp)
         self.highs = h
+        self.started = False
+
+    def start_from(self, second: _GridLP) -> None:
+        """Start the first solve from ``second``'s basis (the second-order LP on the same grid,
+        solved): the columns' statuses and those of the node rows (both LPs hold the same
+        node rows in the same order), the equality rows nonbasic, the speed cap and jerk rows
+        basic (slack). This LP has two more equality rows than ``second``, so the count of basic
+        variables is short (by two, or more where one of ``second``'s equality rows was basic):
+        HiGHS takes the basis as alien and completes it with slacks."""
+        b2 = second.highs.getBasis()
+        basic, lower = highspy.HighsBasisStatus.kBasic, highspy.HighsBasisStatus.kLower
+        n_rows = self.highs.getNumRow()
+        n_slack = n_rows - self.node_row0 - self.n_node_rows
+        node = list(b2.row_status)[second.node_row0 : second.node_row0 + second.n_node_rows]
+        basis = highspy.HighsBasis()
+        basis.col_status = list(b2.col_status)
+        basis.row_status = [lower] * self.n_equalities + [basic] * self.n_caps + node
+        basis.row_status += [basic] * n_slack
+        basis.alien = True
+        self.highs.setBasis(basis)
+        self.started = True
 
     def solve(self, sigma: np.ndarray | None, outer: bool = False):
         """(x, u) of the pass with upper speed bounds σ at the nodes (None: the second-order
@@ -427,6 +467,8 @@ def grid_law(
         x_cap[0] = x_top[0]
     sigma0 = np.sqrt(x_cap)
     sigma = np.sqrt(np.minimum(filled, x_cap))
+    if not lp.started:  # a cached LP starts from its last call's basis
+        lp.start_from(lp2)
     for outer in (False, True):
         # the retry (outer): no pass gave a law that passes the check, because every one
         # stopped inside the path (an x = 0 the first-order objective found cheap, as a
