@@ -312,3 +312,44 @@ def test_short_line_route_needs_the_outer_retry(monkeypatch, robot, kin):
     assert dense_ratio(loaded_robot(robot, ins), path, spline, derivs, lim, law) <= 1.0 + 5e-3
     reference = topp_reference_s(monkeypatch, path, spline, derivs, lim)
     assert reference * (1 - 5e-3) <= law.duration_s <= 1.5 * reference
+
+
+@pytest.mark.parametrize("v_tcp", [0.5, 2.0])
+def test_first_pass_start_basis_reaches_the_slack_starts_optimum(monkeypatch, robot, kin, v_tcp):
+    # The first jerk pass starts from the second-order LP's basis (_GridLP.start_from), not
+    # from HiGHS's slack basis: the same LP, so both reach the same optimal objective (1e-7
+    # relative: HiGHS's primal and dual feasibility tolerances, 1e-7, bound how far two
+    # optimal bases' objectives can be apart; measured: 5.9e-10 and 3.1e-10 here), and the
+    # start is what makes it cheaper, in fewer simplex iterations (measured: 144 against 492
+    # at v 0.5, 232 against 697 at v 2.0).
+    _, seen = planned_laws(monkeypatch, robot, [movel(kin, Q_B, v_tcp)])
+    path, spline, derivs, lim, _ = seen[-1]
+    built, first_sigma = [], []
+
+    class Recording(jerk_law._GridLP):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            built.append((self, args, kwargs))
+
+    real = jerk_law._passes
+
+    def spy(lp, sigma, *args, **kwargs):
+        first_sigma.append(sigma.copy())
+        return real(lp, sigma, *args, **kwargs)
+
+    monkeypatch.setattr(jerk_law, "_GridLP", Recording)
+    monkeypatch.setattr(jerk_law, "_passes", spy)
+    assert jerk_law.grid_law(path, spline, derivs, lim) is not None
+    (second, _, _), (_, args, kwargs) = built
+    assert second.jerk_rows.size == 0  # the second-order LP, solved once, at its optimum
+    objective, iterations = [], []
+    for start in (True, False):
+        lp = Recording(*args, **kwargs)
+        if start:
+            lp.start_from(second)
+        assert lp.solve(first_sigma[0]) is not None
+        info = lp.highs.getInfo()
+        objective.append(info.objective_function_value)
+        iterations.append(info.simplex_iteration_count)
+    assert objective[0] == pytest.approx(objective[1], rel=1e-7)
+    assert iterations[0] < iterations[1]
