@@ -56,6 +56,7 @@ import numpy as np
 from scipy.optimize._highspy import _core as highspy
 from scipy.sparse import coo_matrix
 
+from robots.errors import MotionError
 from robots.motion.grid_profile import GridProfile
 from robots.motion.half_planes import facet_rows
 from robots.motion.linear_path import LinearPath
@@ -272,19 +273,6 @@ class _GridLP:
             (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
             shape=(count, n_var),
         ).tocsc()
-        # the vectors as lists: the bindings copy them element by element, a list in about
-        # half the time of an array (1.7 ms less per LP on Station A's R4); the same doubles
-        lp = highspy.HighsLp()
-        lp.num_col_, lp.num_row_ = n_var, count
-        lp.col_cost_ = np.r_[-self.weight, np.zeros(nx)].tolist()
-        lp.col_lower_ = np.r_[np.zeros(nx), np.full(nx, -highspy.kHighsInf)].tolist()
-        lp.col_upper_ = np.r_[x_top, np.full(nx, highspy.kHighsInf)].tolist()
-        lp.row_lower_ = np.maximum(np.concatenate(lo), -highspy.kHighsInf).tolist()
-        lp.row_upper_ = np.minimum(np.concatenate(hi), highspy.kHighsInf).tolist()
-        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-        lp.a_matrix_.start_ = a.indptr.tolist()
-        lp.a_matrix_.index_ = a.indices.tolist()
-        lp.a_matrix_.value_ = a.data.tolist()
         h = highspy._Highs()
         h.setOptionValue("output_flag", False)
         h.setOptionValue("threads", 1)
@@ -293,7 +281,27 @@ class _GridLP:
             # steepest edge first computes its exact edge weights, which cost more than its
             # better steps save here (grid_law ~14 % less CPU on the 40 replayed R4 laws)
             h.setOptionValue("simplex_dual_edge_weight_strategy", 1)
-        h.passModel(lp)
+        # the whole LP through passModel's array form (one copy of each buffer; a HighsLp's
+        # fields took a list per field, 0.55 ms more per LP); every column continuous
+        status = h.passModel(
+            n_var,
+            count,
+            a.nnz,
+            int(highspy.MatrixFormat.kColwise),
+            int(highspy.ObjSense.kMinimize),
+            0.0,
+            np.r_[-self.weight, np.zeros(nx)],
+            np.r_[np.zeros(nx), np.full(nx, -highspy.kHighsInf)],
+            np.r_[x_top, np.full(nx, highspy.kHighsInf)],
+            np.maximum(np.concatenate(lo), -highspy.kHighsInf),
+            np.minimum(np.concatenate(hi), highspy.kHighsInf),
+            a.indptr.astype(np.int32),
+            a.indices.astype(np.int32),
+            a.data,
+            np.zeros(n_var, np.int32),
+        )
+        if status != highspy.HighsStatus.kOk:
+            raise MotionError(f"HiGHS refused the grid law's LP ({count} rows): {status}")
         self.highs = h
         self.started = False
 
