@@ -95,6 +95,10 @@ OUTER_TANGENTS = 11
 OUTER_RATIO = math.sqrt(2.0)
 #: Longest sample spacing of the realisation's check [s].
 CHECK_STEP_S = 2.5e-4
+#: Samples the check evaluates at once [1] (choice: its (samples, joints) temporaries of
+#: ~100 kB each stay in cache; grid_law ~8 % less CPU than one block per law on Station A's
+#: R4, whose laws have ~13 000 samples; 4096 measured the same, 1024 less good).
+CHECK_BLOCK = 2048
 #: 8-point Gauss-Legendre nodes and weights on [-1, 1] of :func:`_realise` (computed once)
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
 
@@ -586,34 +590,47 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, spline, lim: MoveLi
     can move before the next sample (:func:`_slack`: the derivative of the quantity at the
     sample and its neighbours — joint snap q⁗ = q′s⁗ + 4q″ṡs⃛ + 3q″s̈² + 6q‴ṡ²s̈ + q⁗ṡ⁴ for
     the jerk — × 1.5 × dt/2; the 1.5: between samples ≤ 0.25 ms apart the derivative of these
-    paths changes by far less than half).
+    paths changes by far less than half). The samples go CHECK_BLOCK at a time, each block
+    with its two neighbours for the slack: every quantity is per sample, so the numbers are
+    those of one block.
     """
-    t_nodes = prof.t_nodes
-    t = _check_times(t_nodes)
+    t = _check_times(prof.t_nodes)
     sv, sd, sdd, sddd, sdddd = prof.evaluate(t, snap=True)
     if np.min(sd) < -1e-9 or np.any(np.diff(sv) < -1e-12):
         return math.inf
-    q1, q2, q3 = (d(sv) for d in derivs)
-    q4 = spline.derivative(4)(sv) if spline.k >= 4 else np.zeros_like(q1)
-    qd = q1 * sd[:, None]
-    qdd = q1 * sdd[:, None] + q2 * (sd * sd)[:, None]
-    qddd = q1 * sddd[:, None] + 3.0 * q2 * (sd * sdd)[:, None] + q3 * (sd**3)[:, None]
-    q4t = (
-        q1 * sdddd[:, None]
-        + 4.0 * q2 * (sd * sddd)[:, None]
-        + 3.0 * q2 * (sdd * sdd)[:, None]
-        + 6.0 * q3 * (sd * sd * sdd)[:, None]
-        + q4 * (sd**4)[:, None]
-    )
     spacing = _spacing(t)
-    slack_j = _slack(spacing, q4t)
-    r_j = float(np.max((np.abs(qddd) + slack_j) / lim.max_jerk_rad_s3))
-    slack_a = _slack(spacing, qddd)
-    r_a = float(np.max((np.abs(qdd) + slack_a) / lim.max_acceleration_rad_s2))
-    slack_v = _slack(spacing, qdd)
-    r_v = float(np.max((np.abs(qd) + slack_v) / lim.max_velocity_rad_s))
-    r_t = 0.0 if lim.torque is None else lim.torque.ratio(sv, sd, sdd) / TORQUE_CHECK_SHARE
-    r_p = float(np.max((sd + _slack(spacing, sdd[:, None])[:, 0]) / path.speed_limit(sv)))
+    d4 = spline.derivative(4) if spline.k >= 4 else None
+    r_v = r_a = r_j = r_p = -math.inf
+    r_t = 0.0
+    n = len(t)
+    for lo in range(0, n, CHECK_BLOCK):
+        hi = min(lo + CHECK_BLOCK, n)
+        a, b = max(lo - 1, 0), min(hi + 1, n)  # the block and its neighbours, for _slack
+        inner = slice(lo - a, hi - a)
+        x, v, vv, vvv, v4 = sv[a:b], sd[a:b], sdd[a:b], sddd[a:b], sdddd[a:b]
+        q1, q2, q3 = (d(x) for d in derivs)
+        q4 = np.zeros_like(q1) if d4 is None else d4(x)
+        qd = q1 * v[:, None]
+        qdd = q1 * vv[:, None] + q2 * (v * v)[:, None]
+        qddd = q1 * vvv[:, None] + 3.0 * q2 * (v * vv)[:, None] + q3 * (v**3)[:, None]
+        q4t = (
+            q1 * v4[:, None]
+            + 4.0 * q2 * (v * vvv)[:, None]
+            + 3.0 * q2 * (vv * vv)[:, None]
+            + 6.0 * q3 * (v * v * vv)[:, None]
+            + q4 * (v**4)[:, None]
+        )
+        gap = spacing[a:b]
+        j = (np.abs(qddd) + _slack(gap, q4t)) / lim.max_jerk_rad_s3
+        r_j = max(r_j, float(np.max(j[inner])))
+        acc = (np.abs(qdd) + _slack(gap, qddd)) / lim.max_acceleration_rad_s2
+        r_a = max(r_a, float(np.max(acc[inner])))
+        vel = (np.abs(qd) + _slack(gap, qdd)) / lim.max_velocity_rad_s
+        r_v = max(r_v, float(np.max(vel[inner])))
+        if lim.torque is not None:
+            r_t = max(r_t, lim.torque.ratio(sv[lo:hi], sd[lo:hi], sdd[lo:hi]) / TORQUE_CHECK_SHARE)
+        tcp = (v + _slack(gap, vv[:, None])[:, 0])[inner] / path.speed_limit(sv[lo:hi])
+        r_p = max(r_p, float(np.max(tcp)))
     return max(r_v, math.sqrt(max(r_a, 0.0)), float(np.cbrt(r_j)), math.sqrt(r_t), r_p) * (1 + 1e-6)
 
 
