@@ -135,7 +135,8 @@ def _grid(path: LinearPath, s_start: float) -> np.ndarray:
 
 
 class _GridLP:
-    """The law's LP on one grid, built once; passes change only bounds and costs (warm start).
+    """The law's LP on one grid, built once; a pass sets its bounds and costs, and starts from
+    the last pass's basis (warm start).
 
     Columns: x_0..x_n, u_0..u_n. Rows (each a range lower ≤ row ≤ upper): the dynamics
     (equalities), u_0 = u_n = 0, per node and joint the acceleration and torque rows, per
@@ -269,7 +270,6 @@ class _GridLP:
             self.jerk_rows = np.concatenate(jerk_rows).astype(np.int32)
             self.sigma_at = np.concatenate(sigma_at)
             self.jerk_limit = np.tile(lim.max_jerk_rad_s3 * NODE_SHARE, len(self.jerk_rows) // dof)
-            self.jerk_bound = np.full(len(self.jerk_rows), highspy.kHighsInf)  # as added
         self.weight = np.r_[dl, 0.0] + np.r_[0.0, dl]
 
         n_var = 2 * nx
@@ -285,32 +285,41 @@ class _GridLP:
             # steepest edge first computes its exact edge weights, which cost more than its
             # better steps save here (grid_law ~14 % less CPU on the 40 replayed R4 laws)
             h.setOptionValue("simplex_dual_edge_weight_strategy", 1)
-        # the whole LP through passModel's array form (one copy of each buffer; a HighsLp's
-        # fields took a list per field, 0.55 ms more per LP); every column continuous
-        status = h.passModel(
-            n_var,
-            count,
-            a.nnz,
+        # the LP's vectors, which a pass changes in place, and its matrix (CSC)
+        self.col_cost = np.r_[-self.weight, np.zeros(nx)]
+        self.col_lower = np.r_[np.zeros(nx), np.full(nx, -highspy.kHighsInf)]
+        self.col_upper = np.r_[x_top, np.full(nx, highspy.kHighsInf)]
+        self.row_lower = np.maximum(np.concatenate(lo), -highspy.kHighsInf)
+        self.row_upper = np.minimum(np.concatenate(hi), highspy.kHighsInf)
+        self.matrix = (a.indptr.astype(np.int32), a.indices.astype(np.int32), a.data)
+        self.basis = None  # the basis the next pass starts from (None: HiGHS's slack basis)
+        self.highs = h
+        self._pass_model()
+
+    def _pass_model(self) -> None:
+        """The whole LP to HiGHS, through passModel's array form (one copy of each buffer; a
+        HighsLp's fields took a list per field, 0.55 ms more per LP); every column continuous."""
+        n_col, n_row = len(self.col_cost), len(self.row_lower)
+        status = self.highs.passModel(
+            n_col,
+            n_row,
+            len(self.matrix[2]),
             int(highspy.MatrixFormat.kColwise),
             int(highspy.ObjSense.kMinimize),
             0.0,
-            np.r_[-self.weight, np.zeros(nx)],
-            np.r_[np.zeros(nx), np.full(nx, -highspy.kHighsInf)],
-            np.r_[x_top, np.full(nx, highspy.kHighsInf)],
-            np.maximum(np.concatenate(lo), -highspy.kHighsInf),
-            np.minimum(np.concatenate(hi), highspy.kHighsInf),
-            a.indptr.astype(np.int32),
-            a.indices.astype(np.int32),
-            a.data,
-            np.zeros(n_var, np.int32),
+            self.col_cost,
+            self.col_lower,
+            self.col_upper,
+            self.row_lower,
+            self.row_upper,
+            *self.matrix,
+            np.zeros(n_col, np.int32),
         )
         if status != highspy.HighsStatus.kOk:
-            raise MotionError(f"HiGHS refused the grid law's LP ({count} rows): {status}")
-        self.highs = h
-        self.started = False
+            raise MotionError(f"HiGHS refused the grid law's LP ({n_row} rows): {status}")
 
     def start_from(self, second: _GridLP) -> None:
-        """Start the first solve from ``second``'s basis (the second-order LP on the same grid,
+        """Start the next solve from ``second``'s basis (the second-order LP on the same grid,
         solved): the columns' statuses and those of the node rows (both LPs hold the same
         node rows in the same order), the equality rows nonbasic, the speed cap and jerk rows
         basic (slack). This LP has two more equality rows than ``second``, so the count of basic
@@ -326,48 +335,49 @@ class _GridLP:
         basis.row_status = [lower] * self.n_equalities + [basic] * self.n_caps + node
         basis.row_status += [basic] * n_slack
         basis.alien = True
-        self.highs.setBasis(basis)
-        self.started = True
+        self.basis = basis
 
     def solve(self, sigma: np.ndarray | None, outer: bool = False):
         """(x, u) of the pass with upper speed bounds σ at the nodes (None: the second-order
         pass, no jerk rows), or None if HiGHS finds no optimum. ``outer``: the objective is
         the time itself, through :meth:`_add_outer_time` (the retry of :func:`grid_law`)."""
         h, nx = self.highs, self.nx
-        cols = np.arange(nx, dtype=np.int32)
         if sigma is not None:
             # objective: the time Σ Δ/ṡ to first order about ṡ = σ, i.e. maximise Σ Δ·x/σ³
             # (the second-order pass maximises Σ Δ·x); the outer retry's is on its own columns
             cost = -self.weight / np.maximum(sigma, 1e-3 * float(np.max(sigma))) ** 3
-            h.changeColsCost(nx, cols, np.zeros(nx) if outer else cost)
+            self.col_cost[:nx] = 0.0 if outer else cost
             x_upper = np.minimum(self.x_top, sigma * sigma)
-            h.changeColsBounds(nx, cols, np.zeros(nx), x_upper)
+            self.col_upper[:nx] = x_upper
             sg = sigma[self.sigma_at]
             with np.errstate(divide="ignore"):
                 bound = np.where(sg > 0.0, self.jerk_limit / np.where(sg > 0, sg, 1.0), np.inf)
             bound = np.minimum(bound, highspy.kHighsInf)
-            # only the rows whose range moves (SciPy's bindings set one row per call; an
-            # unchanged row's call would set what it has, ~13 % of them on Station A)
-            changed = bound != self.jerk_bound
-            rows, bounds = self.jerk_rows[changed].tolist(), bound[changed]
-            # the calls through map, not a Python loop: 12 % less time for the same calls
-            for _ in map(h.changeRowBounds, rows, (-bounds).tolist(), bounds.tolist()):
-                pass
-            self.jerk_bound = bound
+            self.row_lower[self.jerk_rows] = -bound
+            self.row_upper[self.jerk_rows] = bound
+            # the whole LP again, and the last basis: SciPy's bindings change one row's bounds
+            # per call, ~1500 calls (~2 ms) a pass on Station A's R4, where passing the LP and
+            # the basis costs ~0.2 ms and HiGHS's fresh factorisation of it ~0.5 ms (grid_law
+            # ~14 % less CPU); the same LP from the same basis
+            self._pass_model()
+            if self.basis is not None:
+                h.setBasis(self.basis)
         if outer:
-            added = self._add_outer_time(np.sqrt(x_upper))
+            self._add_outer_time(np.sqrt(x_upper))
         h.run()
+        if sigma is not None:
+            self.basis = h.getBasis()
+            if outer:  # the next pass's LP lacks the retry's columns and rows
+                self.basis.col_status = self.basis.col_status[: len(self.col_cost)]
+                self.basis.row_status = self.basis.row_status[: len(self.row_lower)]
+                self.basis.alien = True
         ok = h.getModelStatus() == highspy.HighsModelStatus.kOptimal
         z = np.asarray(h.getSolution().col_value) if ok else None
-        if outer:
-            # back to the LP of the normal passes (a later call of a cached law uses it)
-            h.deleteRows(len(added[1]), added[1])
-            h.deleteCols(len(added[0]), added[0])
         if z is None:
             return None
         return np.maximum(z[:nx], 0.0), z[nx : 2 * nx]
 
-    def _add_outer_time(self, x_root: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _add_outer_time(self, x_root: np.ndarray) -> None:
         """Columns and rows that make the objective an outer approximation of the time
         Σ w_i/√x_i (w_i the node weights of the first-order objective): at each node with
         √x_i's upper bound b_i > 0, a column t_i ≥ 0 and the tangents of the convex x^(−1/2)
@@ -379,13 +389,13 @@ class _GridLP:
         below HiGHS's 1e-9 drop tolerance where b_i is small, which made the LP infeasible),
         minimising Σ (w_i/b_i)·τ_i. So t_i ≤ 1/√x_i wherever x_i ≥ 0, and a zero x_i costs
         at least 3w_i/(2ρ_min·b_i), where the first-order objective prices it at a finite
-        loss of w_i·x/σ³. Returns the new columns' and rows' indices, to delete after the
-        solve."""
+        loss of w_i·x/σ³. Added to the LP that HiGHS holds for this pass only (the next pass
+        passes the LP without them)."""
         h = self.highs
         nodes = np.flatnonzero(x_root > 0.0)
         m, k = len(nodes), OUTER_TANGENTS
         b = x_root[nodes]
-        col0, row0 = h.getNumCol(), h.getNumRow()
+        col0 = h.getNumCol()
         h.addCols(
             m,
             self.weight[nodes] / b,
@@ -407,10 +417,6 @@ class _GridLP:
             np.arange(0, 2 * m * k, 2, dtype=np.int32),
             index.astype(np.int32).ravel(),
             value.ravel(),
-        )
-        return (
-            np.arange(col0, col0 + m, dtype=np.int32),
-            np.arange(row0, row0 + m * k, dtype=np.int32),
         )
 
 
@@ -479,7 +485,7 @@ def grid_law(
         x_cap[0] = x_top[0]
     sigma0 = np.sqrt(x_cap)
     sigma = np.sqrt(np.minimum(filled, x_cap))
-    if not lp.started:  # a cached LP starts from its last call's basis
+    if lp.basis is None:  # a cached LP starts from its last call's basis
         lp.start_from(lp2)
     for outer in (False, True):
         # the retry (outer): no pass gave a law that passes the check, because every one
