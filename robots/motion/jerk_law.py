@@ -281,9 +281,10 @@ class _GridLP:
         h.setOptionValue("output_flag", False)
         h.setOptionValue("threads", 1)
         if not second_order:
-            # Devex dual pricing: from :meth:`start_from`'s basis (not HiGHS's slack one) dual
-            # steepest edge first computes its exact edge weights, which cost more than its
-            # better steps save here (grid_law ~14 % less CPU on the 40 replayed R4 laws)
+            # Devex dual pricing: from a basis other than HiGHS's slack one (start_from's, the
+            # last pass's) dual steepest edge first computes its exact edge weights, which cost
+            # more than its better steps save here (on the 40 replayed R4 laws grid_law took
+            # 38 % more CPU with it, 4 % more with Dantzig's pricing)
             h.setOptionValue("simplex_dual_edge_weight_strategy", 1)
         # the LP's vectors, which a pass changes in place, and its matrix (CSC)
         self.col_cost = np.r_[-self.weight, np.zeros(nx)]
