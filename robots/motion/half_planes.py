@@ -52,18 +52,26 @@ def facet_rows(cx, cu, lower, upper, x_box) -> np.ndarray:
     absent = np.isinf(c)
     c_finite = np.where(absent, 0.0, c)
     vx, vu, count, bounded = _start_box(cx, cu, lower, upper, x_box)
-    points = np.arange(n)
     converged = np.zeros(n, bool)
+    # each round clips only the polygons still cut (a polygon that violates no half-plane
+    # stays as it is); they are independent, so the vertices are those of clipping all
+    active = np.arange(n)
     for _ in range(2 * r + 1):
-        value, size = _values(a, b, c_finite, vx, vu)
-        worst = np.where(absent, -np.inf, value / np.maximum(size, 1e-300))
+        value, size = _values(a[active], b[active], c_finite[active], vx[active], vu[active])
+        worst = np.where(absent[active], -np.inf, value / np.maximum(size, 1e-300))
         k = np.argmax(worst, axis=1)
-        cut = worst[points, k] > VIOLATION
-        converged = ~cut
-        if converged.all():
+        rows = np.arange(len(active))
+        cut = worst[rows, k] > VIOLATION
+        converged[active[~cut]] = True
+        active, k = active[cut], k[cut]
+        if not len(active):
             break
-        ck = np.where(cut, c_finite[points, k], np.inf)
-        vx, vu, count = _clip(vx, vu, count, a[points, k], b[points, k], ck)
+        clipped = _clip(
+            vx[active], vu[active], count[active], a[active, k], b[active, k], c_finite[active, k]
+        )
+        vx, vu = (_widened(v, clipped[0].shape[1]) for v in (vx, vu))
+        vx[active], vu[active] = (_widened(v, vx.shape[1]) for v in clipped[:2])
+        count[active] = clipped[2]
     value, size = _values(a, b, c_finite, vx, vu)
     slack = (value < -RELATIVE_MARGIN * size) | absent
     implied = slack[:, :r] & slack[:, r:]
@@ -104,6 +112,14 @@ def _start_box(cx, cu, lower, upper, x_box):
     vx = np.column_stack([zero, x_box, x_box, zero, zero])
     vu = np.column_stack([u_lo, u_lo, u_hi, u_hi, u_lo])
     return vx, vu, np.where(bounded, 4, 0), bounded
+
+
+def _widened(v: np.ndarray, width: int) -> np.ndarray:
+    """Closed polygons (see :func:`_clip`) with at least ``width`` columns: the first vertex
+    repeated, which closes them as before."""
+    if v.shape[1] >= width:
+        return v
+    return np.concatenate([v, np.repeat(v[:, :1], width - v.shape[1], axis=1)], axis=1)
 
 
 def _clip(vx, vu, count, a, b, c):
