@@ -316,7 +316,7 @@ class _GridLP:
             *self.matrix,
             np.zeros(n_col, np.int32),
         )
-        if status != highspy.HighsStatus.kOk:
+        if status == highspy.HighsStatus.kError:  # a warning (say, bounds that cross) solves
             raise MotionError(f"HiGHS refused the grid law's LP ({n_row} rows): {status}")
 
     def start_from(self, second: _GridLP) -> None:
@@ -366,12 +366,13 @@ class _GridLP:
         if outer:
             self._add_outer_time(np.sqrt(x_upper))
         h.run()
-        if sigma is not None:
-            self.basis = h.getBasis()
+        basis = h.getBasis()
+        if sigma is not None and basis.valid:  # (a pass whose bounds cross ends without one)
             if outer:  # the next pass's LP lacks the retry's columns and rows
-                self.basis.col_status = self.basis.col_status[: len(self.col_cost)]
-                self.basis.row_status = self.basis.row_status[: len(self.row_lower)]
-                self.basis.alien = True
+                basis.col_status = basis.col_status[: len(self.col_cost)]
+                basis.row_status = basis.row_status[: len(self.row_lower)]
+                basis.alien = True
+            self.basis = basis
         ok = h.getModelStatus() == highspy.HighsModelStatus.kOptimal
         z = np.asarray(h.getSolution().col_value) if ok else None
         if z is None:

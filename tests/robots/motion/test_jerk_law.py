@@ -315,14 +315,9 @@ def test_short_line_route_needs_the_outer_retry(monkeypatch, robot, kin):
     assert reference * (1 - 5e-3) <= law.duration_s <= 1.5 * reference
 
 
-@pytest.mark.parametrize("v_tcp", [0.5, 2.0])
-def test_first_pass_start_basis_reaches_the_slack_starts_optimum(monkeypatch, robot, kin, v_tcp):
-    # The first jerk pass starts from the second-order LP's basis (_GridLP.start_from), not
-    # from HiGHS's slack basis: the same LP, so both reach the same optimal objective (1e-7
-    # relative: HiGHS's primal and dual feasibility tolerances, 1e-7, bound how far two
-    # optimal bases' objectives can be apart; measured: 5.9e-10 and 3.1e-10 here), and the
-    # start is what makes it cheaper, in fewer simplex iterations (measured: 144 against 492
-    # at v 0.5, 232 against 697 at v 2.0).
+def first_pass_lps(monkeypatch, robot, kin, v_tcp):
+    """The last grid law of a MoveL A -> B at ``v_tcp``: its second-order LP (solved), a
+    function that builds a fresh jerk LP like the law's, and σ of its first jerk pass."""
     _, seen = planned_laws(monkeypatch, robot, [movel(kin, Q_B, v_tcp)])
     path, spline, derivs, lim, _ = seen[-1]
     built, first_sigma = [], []
@@ -338,22 +333,54 @@ def test_first_pass_start_basis_reaches_the_slack_starts_optimum(monkeypatch, ro
         first_sigma.append(sigma.copy())
         return real(lp, sigma, *args, **kwargs)
 
-    monkeypatch.setattr(jerk_law, "_GridLP", Recording)
-    monkeypatch.setattr(jerk_law, "_passes", spy)
-    assert jerk_law.grid_law(path, spline, derivs, lim) is not None
+    with monkeypatch.context() as m:
+        m.setattr(jerk_law, "_GridLP", Recording)
+        m.setattr(jerk_law, "_passes", spy)
+        assert jerk_law.grid_law(path, spline, derivs, lim) is not None
     (second, _, _), (_, args, kwargs) = built
     assert second.jerk_rows.size == 0  # the second-order LP, solved once, at its optimum
+    return second, lambda: jerk_law._GridLP(*args, **kwargs), first_sigma[0]
+
+
+@pytest.mark.parametrize("v_tcp", [0.5, 2.0])
+def test_first_pass_start_basis_reaches_the_slack_starts_optimum(monkeypatch, robot, kin, v_tcp):
+    # The first jerk pass starts from the second-order LP's basis (_GridLP.start_from), not
+    # from HiGHS's slack basis: the same LP, so both reach the same optimal objective (1e-7
+    # relative: HiGHS's primal and dual feasibility tolerances, 1e-7, bound how far two
+    # optimal bases' objectives can be apart; measured: 5.9e-10 and 3.1e-10 here), and the
+    # start is what makes it cheaper, in fewer simplex iterations (measured: 144 against 492
+    # at v 0.5, 232 against 697 at v 2.0).
+    second, build, sigma = first_pass_lps(monkeypatch, robot, kin, v_tcp)
     objective, iterations = [], []
     for start in (True, False):
-        lp = Recording(*args, **kwargs)
+        lp = build()
         if start:
             lp.start_from(second)
-        assert lp.solve(first_sigma[0]) is not None
+        assert lp.solve(sigma) is not None
         info = lp.highs.getInfo()
         objective.append(info.objective_function_value)
         iterations.append(info.simplex_iteration_count)
     assert objective[0] == pytest.approx(objective[1], rel=1e-7)
     assert iterations[0] < iterations[1]
+
+
+def test_pass_after_an_infeasible_one_reaches_the_optimum(monkeypatch, robot, kin):
+    # Each pass hands HiGHS the whole LP and the last pass's basis. A pass whose LP has no
+    # solution (here a node's x bound below its lower bound 0, bounds that cross) gives None
+    # and leaves the basis as it was; the next pass, with the bound back, reaches the optimum
+    # that a fresh LP reaches (1e-7 relative, HiGHS's tolerances as above).
+    second, build, sigma = first_pass_lps(monkeypatch, robot, kin, 2.0)
+    lp, fresh = build(), build()
+    lp.start_from(second)
+    fresh.start_from(second)
+    assert lp.solve(sigma) is not None and fresh.solve(sigma) is not None
+    x_top = lp.x_top[5]
+    lp.x_top[5] = -1.0
+    assert lp.solve(sigma) is None
+    lp.x_top[5] = x_top
+    assert lp.solve(sigma) is not None
+    objective = [h.getInfo().objective_function_value for h in (lp.highs, fresh.highs)]
+    assert objective[0] == pytest.approx(objective[1], rel=1e-7)
 
 
 def test_check_in_blocks_gives_the_numbers_of_one_block(monkeypatch, robot, kin):
