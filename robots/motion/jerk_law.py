@@ -24,6 +24,13 @@ rest are implied, so the feasible set is the same. A start or stop at rest canno
 in s (s̈ ∝ s^{1/3} under constant jerk), so the first and last intervals are pure jerk phases:
 x_1 = 1.5·Δ_0·u_1 (w at node 1 is u_1/(3Δ_0)) and the mirror at the end.
 
+The first jerk pass starts from the second-order LP's optimal basis (:meth:`_GridLP.
+start_from`: the same columns and node rows, its statuses copied; HiGHS completes the count),
+not from HiGHS's slack basis: ~230 dual simplex iterations instead of ~820 on Station A's R4.
+The jerk passes price by Devex: from a basis other than the slack one, dual steepest edge first
+computes its exact weights, which cost more than its better steps save here. Later passes start
+from the last pass's basis; the law stays a function of grid_law's inputs (and ``cache``).
+
 Where no pass gives a law that passes the check (each stopped inside the path: a zero x
 costs a finite loss w·x/σ³ in the first-order objective, while the true time Δ/√x is
 infinite), the passes run again with the objective an outer approximation of the time
@@ -49,6 +56,7 @@ import numpy as np
 from scipy.optimize._highspy import _core as highspy
 from scipy.sparse import coo_matrix
 
+from robots.errors import MotionError
 from robots.motion.grid_profile import GridProfile
 from robots.motion.half_planes import facet_rows
 from robots.motion.linear_path import LinearPath
@@ -87,6 +95,10 @@ OUTER_TANGENTS = 11
 OUTER_RATIO = math.sqrt(2.0)
 #: Longest sample spacing of the realisation's check [s].
 CHECK_STEP_S = 2.5e-4
+#: Samples the check evaluates at once [1] (choice: its (samples, joints) temporaries of
+#: ~100 kB each stay in cache; grid_law ~8 % less CPU than one block per law on Station A's
+#: R4, whose laws have ~13 000 samples; 4096 measured the same, 1024 less good).
+CHECK_BLOCK = 2048
 #: 8-point Gauss-Legendre nodes and weights on [-1, 1] of :func:`_realise` (computed once)
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
 
@@ -123,7 +135,8 @@ def _grid(path: LinearPath, s_start: float) -> np.ndarray:
 
 
 class _GridLP:
-    """The law's LP on one grid, built once; passes change only bounds and costs (warm start).
+    """The law's LP on one grid, built once; a pass sets its bounds and costs, and starts from
+    the last pass's basis (warm start).
 
     Columns: x_0..x_n, u_0..u_n. Rows (each a range lower ≤ row ≤ upper): the dynamics
     (equalities), u_0 = u_n = 0, per node and joint the acceleration and torque rows, per
@@ -168,6 +181,8 @@ class _GridLP:
             return r.ravel()
 
         X, U = 0, nx
+        # the row blocks' first rows and sizes, for the start basis of :meth:`start_from`
+        self.n_equalities = self.n_caps = 0
         if second_order:
             # TOPP-RA's discretisation: u constant on each interval, x_{i+1} = x_i + 2Δ_i·u_i
             # (the linear-u dynamics of the jerk passes let the Σx optimum saw-tooth x down to
@@ -175,6 +190,7 @@ class _GridLP:
             i = np.arange(n)
             z = np.zeros((n, 1))
             add([(X + i + 1, 1.0), (X + i, -1.0), (U + i, -2.0 * dl[:, None])], z, z)
+            self.n_equalities = count
         else:
             add([(U + 0, 1.0)], [0.0], [0.0])
             add([(U + n, 1.0)], [0.0], [0.0])
@@ -193,6 +209,7 @@ class _GridLP:
             if from_rest:
                 add([(X + 1, 1.0), (U + 1, -1.5 * dl[0])], [0.0], [0.0])
             add([(X + n - 1, 1.0), (U + n - 1, 1.5 * dl[-1])], [0.0], [0.0])
+            self.n_equalities = count
             # the speed cap at mid-interval too: x there is (x_i + x_{i+1})/2 + (u_i − u_{i+1})Δ/4,
             # above both nodes' x where u falls through the interval (the law arriving at a cap)
             cap = np.minimum(x_top[i], x_top[i + 1])[:, None]
@@ -206,8 +223,10 @@ class _GridLP:
                 -np.inf * cap,
                 cap,
             )
+            self.n_caps = count - self.n_equalities
         # the acceleration rows, then the torque rows: those that bound their node's polygon
         cx, cu, lower, upper, facet = node_rows
+        self.node_row0 = count
         for j in range(0, cx.shape[1], dof):
             node, row = np.nonzero(facet[:, j : j + dof])
             row += j
@@ -216,6 +235,7 @@ class _GridLP:
                 lower[node, row][:, None],
                 upper[node, row][:, None],
             )
+        self.n_node_rows = count - self.node_row0
         if second_order:
             self.jerk_rows = np.zeros(0, np.int32)
         else:
@@ -250,7 +270,6 @@ class _GridLP:
             self.jerk_rows = np.concatenate(jerk_rows).astype(np.int32)
             self.sigma_at = np.concatenate(sigma_at)
             self.jerk_limit = np.tile(lim.max_jerk_rad_s3 * NODE_SHARE, len(self.jerk_rows) // dof)
-            self.jerk_bound = np.full(len(self.jerk_rows), highspy.kHighsInf)  # as added
         self.weight = np.r_[dl, 0.0] + np.r_[0.0, dl]
 
         n_var = 2 * nx
@@ -258,64 +277,109 @@ class _GridLP:
             (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
             shape=(count, n_var),
         ).tocsc()
-        # the vectors as lists: the bindings copy them element by element, a list in about
-        # half the time of an array (1.7 ms less per LP on Station A's R4); the same doubles
-        lp = highspy.HighsLp()
-        lp.num_col_, lp.num_row_ = n_var, count
-        lp.col_cost_ = np.r_[-self.weight, np.zeros(nx)].tolist()
-        lp.col_lower_ = np.r_[np.zeros(nx), np.full(nx, -highspy.kHighsInf)].tolist()
-        lp.col_upper_ = np.r_[x_top, np.full(nx, highspy.kHighsInf)].tolist()
-        lp.row_lower_ = np.maximum(np.concatenate(lo), -highspy.kHighsInf).tolist()
-        lp.row_upper_ = np.minimum(np.concatenate(hi), highspy.kHighsInf).tolist()
-        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-        lp.a_matrix_.start_ = a.indptr.tolist()
-        lp.a_matrix_.index_ = a.indices.tolist()
-        lp.a_matrix_.value_ = a.data.tolist()
         h = highspy._Highs()
         h.setOptionValue("output_flag", False)
         h.setOptionValue("threads", 1)
-        h.passModel(lp)
+        if not second_order:
+            # Devex dual pricing: from a basis other than HiGHS's slack one (start_from's, the
+            # last pass's) dual steepest edge first computes its exact edge weights, which cost
+            # more than its better steps save here (on the 40 replayed R4 laws grid_law took
+            # 38 % more CPU with it, 4 % more with Dantzig's pricing)
+            h.setOptionValue("simplex_dual_edge_weight_strategy", 1)
+        # the LP's vectors, which a pass changes in place, and its matrix (CSC)
+        self.col_cost = np.r_[-self.weight, np.zeros(nx)]
+        self.col_lower = np.r_[np.zeros(nx), np.full(nx, -highspy.kHighsInf)]
+        self.col_upper = np.r_[x_top, np.full(nx, highspy.kHighsInf)]
+        self.row_lower = np.maximum(np.concatenate(lo), -highspy.kHighsInf)
+        self.row_upper = np.minimum(np.concatenate(hi), highspy.kHighsInf)
+        self.matrix = (a.indptr.astype(np.int32), a.indices.astype(np.int32), a.data)
+        self.basis = None  # the basis the next pass starts from (None: HiGHS's slack basis)
         self.highs = h
+        self._pass_model()
+
+    def _pass_model(self) -> None:
+        """The whole LP to HiGHS, through passModel's array form (one copy of each buffer; a
+        HighsLp's fields took a list per field, 0.55 ms more per LP); every column continuous."""
+        n_col, n_row = len(self.col_cost), len(self.row_lower)
+        status = self.highs.passModel(
+            n_col,
+            n_row,
+            len(self.matrix[2]),
+            int(highspy.MatrixFormat.kColwise),
+            int(highspy.ObjSense.kMinimize),
+            0.0,
+            self.col_cost,
+            self.col_lower,
+            self.col_upper,
+            self.row_lower,
+            self.row_upper,
+            *self.matrix,
+            np.zeros(n_col, np.int32),
+        )
+        if status == highspy.HighsStatus.kError:  # a warning (say, bounds that cross) solves
+            raise MotionError(f"HiGHS refused the grid law's LP ({n_row} rows): {status}")
+
+    def start_from(self, second: _GridLP) -> None:
+        """Start the next solve from ``second``'s basis (the second-order LP on the same grid,
+        solved): the columns' statuses and those of the node rows (both LPs hold the same
+        node rows in the same order), the equality rows nonbasic, the speed cap and jerk rows
+        basic (slack). This LP has two more equality rows than ``second``, so the count of basic
+        variables is short (by two, or more where one of ``second``'s equality rows was basic):
+        HiGHS takes the basis as alien and completes it with slacks."""
+        b2 = second.highs.getBasis()
+        basic, lower = highspy.HighsBasisStatus.kBasic, highspy.HighsBasisStatus.kLower
+        n_rows = self.highs.getNumRow()
+        n_slack = n_rows - self.node_row0 - self.n_node_rows
+        node = list(b2.row_status)[second.node_row0 : second.node_row0 + second.n_node_rows]
+        basis = highspy.HighsBasis()
+        basis.col_status = list(b2.col_status)
+        basis.row_status = [lower] * self.n_equalities + [basic] * self.n_caps + node
+        basis.row_status += [basic] * n_slack
+        basis.alien = True
+        self.basis = basis
 
     def solve(self, sigma: np.ndarray | None, outer: bool = False):
         """(x, u) of the pass with upper speed bounds σ at the nodes (None: the second-order
         pass, no jerk rows), or None if HiGHS finds no optimum. ``outer``: the objective is
         the time itself, through :meth:`_add_outer_time` (the retry of :func:`grid_law`)."""
         h, nx = self.highs, self.nx
-        cols = np.arange(nx, dtype=np.int32)
         if sigma is not None:
             # objective: the time Σ Δ/ṡ to first order about ṡ = σ, i.e. maximise Σ Δ·x/σ³
             # (the second-order pass maximises Σ Δ·x); the outer retry's is on its own columns
             cost = -self.weight / np.maximum(sigma, 1e-3 * float(np.max(sigma))) ** 3
-            h.changeColsCost(nx, cols, np.zeros(nx) if outer else cost)
+            self.col_cost[:nx] = 0.0 if outer else cost
             x_upper = np.minimum(self.x_top, sigma * sigma)
-            h.changeColsBounds(nx, cols, np.zeros(nx), x_upper)
+            self.col_upper[:nx] = x_upper
             sg = sigma[self.sigma_at]
             with np.errstate(divide="ignore"):
                 bound = np.where(sg > 0.0, self.jerk_limit / np.where(sg > 0, sg, 1.0), np.inf)
             bound = np.minimum(bound, highspy.kHighsInf)
-            # only the rows whose range moves (SciPy's bindings set one row per call; an
-            # unchanged row's call would set what it has, ~13 % of them on Station A)
-            changed = bound != self.jerk_bound
-            rows, bounds = self.jerk_rows[changed].tolist(), bound[changed]
-            # the calls through map, not a Python loop: 12 % less time for the same calls
-            for _ in map(h.changeRowBounds, rows, (-bounds).tolist(), bounds.tolist()):
-                pass
-            self.jerk_bound = bound
+            self.row_lower[self.jerk_rows] = -bound
+            self.row_upper[self.jerk_rows] = bound
+            # the whole LP again, and the last basis: SciPy's bindings change one row's bounds
+            # per call, ~1500 calls (~2 ms) a pass on Station A's R4, where passing the LP and
+            # the basis costs ~0.2 ms and HiGHS's fresh factorisation of it ~0.5 ms (grid_law
+            # ~14 % less CPU); the same LP from the same basis
+            self._pass_model()
+            if self.basis is not None:
+                h.setBasis(self.basis)
         if outer:
-            added = self._add_outer_time(np.sqrt(x_upper))
+            self._add_outer_time(np.sqrt(x_upper))
         h.run()
+        basis = h.getBasis()
+        if sigma is not None and basis.valid:  # (a pass whose bounds cross ends without one)
+            if outer:  # the next pass's LP lacks the retry's columns and rows
+                basis.col_status = basis.col_status[: len(self.col_cost)]
+                basis.row_status = basis.row_status[: len(self.row_lower)]
+                basis.alien = True
+            self.basis = basis
         ok = h.getModelStatus() == highspy.HighsModelStatus.kOptimal
         z = np.asarray(h.getSolution().col_value) if ok else None
-        if outer:
-            # back to the LP of the normal passes (a later call of a cached law uses it)
-            h.deleteRows(len(added[1]), added[1])
-            h.deleteCols(len(added[0]), added[0])
         if z is None:
             return None
         return np.maximum(z[:nx], 0.0), z[nx : 2 * nx]
 
-    def _add_outer_time(self, x_root: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _add_outer_time(self, x_root: np.ndarray) -> None:
         """Columns and rows that make the objective an outer approximation of the time
         Σ w_i/√x_i (w_i the node weights of the first-order objective): at each node with
         √x_i's upper bound b_i > 0, a column t_i ≥ 0 and the tangents of the convex x^(−1/2)
@@ -327,13 +391,13 @@ class _GridLP:
         below HiGHS's 1e-9 drop tolerance where b_i is small, which made the LP infeasible),
         minimising Σ (w_i/b_i)·τ_i. So t_i ≤ 1/√x_i wherever x_i ≥ 0, and a zero x_i costs
         at least 3w_i/(2ρ_min·b_i), where the first-order objective prices it at a finite
-        loss of w_i·x/σ³. Returns the new columns' and rows' indices, to delete after the
-        solve."""
+        loss of w_i·x/σ³. Added to the LP that HiGHS holds for this pass only (the next pass
+        passes the LP without them)."""
         h = self.highs
         nodes = np.flatnonzero(x_root > 0.0)
         m, k = len(nodes), OUTER_TANGENTS
         b = x_root[nodes]
-        col0, row0 = h.getNumCol(), h.getNumRow()
+        col0 = h.getNumCol()
         h.addCols(
             m,
             self.weight[nodes] / b,
@@ -355,10 +419,6 @@ class _GridLP:
             np.arange(0, 2 * m * k, 2, dtype=np.int32),
             index.astype(np.int32).ravel(),
             value.ravel(),
-        )
-        return (
-            np.arange(col0, col0 + m, dtype=np.int32),
-            np.arange(row0, row0 + m * k, dtype=np.int32),
         )
 
 
@@ -427,6 +487,8 @@ def grid_law(
         x_cap[0] = x_top[0]
     sigma0 = np.sqrt(x_cap)
     sigma = np.sqrt(np.minimum(filled, x_cap))
+    if lp.basis is None:  # a cached LP starts from its last call's basis
+        lp.start_from(lp2)
     for outer in (False, True):
         # the retry (outer): no pass gave a law that passes the check, because every one
         # stopped inside the path (an x = 0 the first-order objective found cheap, as a
@@ -536,34 +598,47 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, spline, lim: MoveLi
     can move before the next sample (:func:`_slack`: the derivative of the quantity at the
     sample and its neighbours — joint snap q⁗ = q′s⁗ + 4q″ṡs⃛ + 3q″s̈² + 6q‴ṡ²s̈ + q⁗ṡ⁴ for
     the jerk — × 1.5 × dt/2; the 1.5: between samples ≤ 0.25 ms apart the derivative of these
-    paths changes by far less than half).
+    paths changes by far less than half). The samples go CHECK_BLOCK at a time, each block
+    with its two neighbours for the slack: every quantity is per sample, so the numbers are
+    those of one block.
     """
-    t_nodes = prof.t_nodes
-    t = _check_times(t_nodes)
+    t = _check_times(prof.t_nodes)
     sv, sd, sdd, sddd, sdddd = prof.evaluate(t, snap=True)
     if np.min(sd) < -1e-9 or np.any(np.diff(sv) < -1e-12):
         return math.inf
-    q1, q2, q3 = (d(sv) for d in derivs)
-    q4 = spline.derivative(4)(sv) if spline.k >= 4 else np.zeros_like(q1)
-    qd = q1 * sd[:, None]
-    qdd = q1 * sdd[:, None] + q2 * (sd * sd)[:, None]
-    qddd = q1 * sddd[:, None] + 3.0 * q2 * (sd * sdd)[:, None] + q3 * (sd**3)[:, None]
-    q4t = (
-        q1 * sdddd[:, None]
-        + 4.0 * q2 * (sd * sddd)[:, None]
-        + 3.0 * q2 * (sdd * sdd)[:, None]
-        + 6.0 * q3 * (sd * sd * sdd)[:, None]
-        + q4 * (sd**4)[:, None]
-    )
     spacing = _spacing(t)
-    slack_j = _slack(spacing, q4t)
-    r_j = float(np.max((np.abs(qddd) + slack_j) / lim.max_jerk_rad_s3))
-    slack_a = _slack(spacing, qddd)
-    r_a = float(np.max((np.abs(qdd) + slack_a) / lim.max_acceleration_rad_s2))
-    slack_v = _slack(spacing, qdd)
-    r_v = float(np.max((np.abs(qd) + slack_v) / lim.max_velocity_rad_s))
-    r_t = 0.0 if lim.torque is None else lim.torque.ratio(sv, sd, sdd) / TORQUE_CHECK_SHARE
-    r_p = float(np.max((sd + _slack(spacing, sdd[:, None])[:, 0]) / path.speed_limit(sv)))
+    d4 = spline.derivative(4) if spline.k >= 4 else None
+    r_v = r_a = r_j = r_p = -math.inf
+    r_t = 0.0
+    n = len(t)
+    for lo in range(0, n, CHECK_BLOCK):
+        hi = min(lo + CHECK_BLOCK, n)
+        a, b = max(lo - 1, 0), min(hi + 1, n)  # the block and its neighbours, for _slack
+        inner = slice(lo - a, hi - a)
+        x, v, vv, vvv, v4 = sv[a:b], sd[a:b], sdd[a:b], sddd[a:b], sdddd[a:b]
+        q1, q2, q3 = (d(x) for d in derivs)
+        q4 = np.zeros_like(q1) if d4 is None else d4(x)
+        qd = q1 * v[:, None]
+        qdd = q1 * vv[:, None] + q2 * (v * v)[:, None]
+        qddd = q1 * vvv[:, None] + 3.0 * q2 * (v * vv)[:, None] + q3 * (v**3)[:, None]
+        q4t = (
+            q1 * v4[:, None]
+            + 4.0 * q2 * (v * vvv)[:, None]
+            + 3.0 * q2 * (vv * vv)[:, None]
+            + 6.0 * q3 * (v * v * vv)[:, None]
+            + q4 * (v**4)[:, None]
+        )
+        gap = spacing[a:b]
+        j = (np.abs(qddd) + _slack(gap, q4t)) / lim.max_jerk_rad_s3
+        r_j = max(r_j, float(np.max(j[inner])))
+        acc = (np.abs(qdd) + _slack(gap, qddd)) / lim.max_acceleration_rad_s2
+        r_a = max(r_a, float(np.max(acc[inner])))
+        vel = (np.abs(qd) + _slack(gap, qdd)) / lim.max_velocity_rad_s
+        r_v = max(r_v, float(np.max(vel[inner])))
+        if lim.torque is not None:
+            r_t = max(r_t, lim.torque.ratio(sv[lo:hi], sd[lo:hi], sdd[lo:hi]) / TORQUE_CHECK_SHARE)
+        tcp = (v + _slack(gap, vv[:, None])[:, 0])[inner] / path.speed_limit(sv[lo:hi])
+        r_p = max(r_p, float(np.max(tcp)))
     return max(r_v, math.sqrt(max(r_a, 0.0)), float(np.cbrt(r_j)), math.sqrt(r_t), r_p) * (1 + 1e-6)
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -312,3 +313,93 @@ def test_short_line_route_needs_the_outer_retry(monkeypatch, robot, kin):
     assert dense_ratio(loaded_robot(robot, ins), path, spline, derivs, lim, law) <= 1.0 + 5e-3
     reference = topp_reference_s(monkeypatch, path, spline, derivs, lim)
     assert reference * (1 - 5e-3) <= law.duration_s <= 1.5 * reference
+
+
+def first_pass_lps(monkeypatch, robot, kin, v_tcp):
+    """The last grid law of a MoveL A -> B at ``v_tcp``: its second-order LP (solved), a
+    function that builds a fresh jerk LP like the law's, and σ of its first jerk pass."""
+    _, seen = planned_laws(monkeypatch, robot, [movel(kin, Q_B, v_tcp)])
+    path, spline, derivs, lim, _ = seen[-1]
+    built, first_sigma = [], []
+
+    class Recording(jerk_law._GridLP):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            built.append((self, args, kwargs))
+
+    real = jerk_law._passes
+
+    def spy(lp, sigma, *args, **kwargs):
+        first_sigma.append(sigma.copy())
+        return real(lp, sigma, *args, **kwargs)
+
+    with monkeypatch.context() as m:
+        m.setattr(jerk_law, "_GridLP", Recording)
+        m.setattr(jerk_law, "_passes", spy)
+        assert jerk_law.grid_law(path, spline, derivs, lim) is not None
+    (second, _, _), (_, args, kwargs) = built
+    assert second.jerk_rows.size == 0  # the second-order LP, solved once, at its optimum
+    return second, lambda: jerk_law._GridLP(*args, **kwargs), first_sigma[0]
+
+
+@pytest.mark.parametrize("v_tcp", [0.5, 2.0])
+def test_first_pass_start_basis_reaches_the_slack_starts_optimum(monkeypatch, robot, kin, v_tcp):
+    # The first jerk pass starts from the second-order LP's basis (_GridLP.start_from), not
+    # from HiGHS's slack basis: the same LP, so both reach the same optimal objective (1e-7
+    # relative: HiGHS's primal and dual feasibility tolerances, 1e-7, bound how far two
+    # optimal bases' objectives can be apart; measured: 5.9e-10 and 3.1e-10 here), and the
+    # start is what makes it cheaper, in fewer simplex iterations (measured: 144 against 492
+    # at v 0.5, 232 against 697 at v 2.0).
+    second, build, sigma = first_pass_lps(monkeypatch, robot, kin, v_tcp)
+    objective, iterations = [], []
+    for start in (True, False):
+        lp = build()
+        if start:
+            lp.start_from(second)
+        assert lp.solve(sigma) is not None
+        info = lp.highs.getInfo()
+        objective.append(info.objective_function_value)
+        iterations.append(info.simplex_iteration_count)
+    assert objective[0] == pytest.approx(objective[1], rel=1e-7)
+    assert iterations[0] < iterations[1]
+
+
+def test_pass_after_an_infeasible_one_reaches_the_optimum(monkeypatch, robot, kin):
+    # Each pass hands HiGHS the whole LP and the last pass's basis. A pass whose LP has no
+    # solution (here a node's x bound below its lower bound 0, bounds that cross) gives None
+    # and leaves the basis as it was; the next pass, with the bound back, reaches the optimum
+    # that a fresh LP reaches (1e-7 relative, HiGHS's tolerances as above).
+    second, build, sigma = first_pass_lps(monkeypatch, robot, kin, 2.0)
+    lp, fresh = build(), build()
+    lp.start_from(second)
+    fresh.start_from(second)
+    assert lp.solve(sigma) is not None and fresh.solve(sigma) is not None
+    x_top = lp.x_top[5]
+    lp.x_top[5] = -1.0
+    assert lp.solve(sigma) is None
+    lp.x_top[5] = x_top
+    assert lp.solve(sigma) is not None
+    objective = [h.getInfo().objective_function_value for h in (lp.highs, fresh.highs)]
+    assert objective[0] == pytest.approx(objective[1], rel=1e-7)
+
+
+def test_check_in_blocks_gives_the_numbers_of_one_block(monkeypatch, robot, kin):
+    # law_stretch goes through its samples CHECK_BLOCK at a time, each block with its
+    # neighbours for the slack: with blocks of 3 and 4 samples (every sample is next to a
+    # block edge or on it, where a missing neighbour would change its slack) and of the
+    # default size, the stretch is the float of one block over all samples, exactly (every
+    # quantity is per sample; only the maxima combine). Each joint limit in turn is made
+    # 1000x tighter (and the torque bound dropped), so that each is the one that sets the
+    # stretch, through its own slack term.
+    _, seen = planned_laws(monkeypatch, robot, [movel(kin, Q_B, 0.5)])
+    path, spline, derivs, lim, law = seen[-1]
+    default = jerk_law.CHECK_BLOCK
+    assert len(_check_times(law.t_nodes)) > 2 * default  # several blocks of the default
+    for field in ("max_velocity_rad_s", "max_acceleration_rad_s2", "max_jerk_rad_s3"):
+        tight = replace(lim, torque=None, **{field: getattr(lim, field) * 1e-3})
+        stretch = {}
+        for block in (3, 4, default, 10**9):
+            monkeypatch.setattr(jerk_law, "CHECK_BLOCK", block)
+            stretch[block] = law_stretch(law, path, derivs, spline, tight)
+        assert stretch[10**9] > 5.0  # set by the tightened limit (1000^(1/k), k = 1, 2, 3)
+        assert stretch[3] == stretch[4] == stretch[default] == stretch[10**9], field
