@@ -14,7 +14,12 @@ sweep and grid-law speed work of the next stop (branch perf): the grid law's LPs
 the rows that bound each node's polygon (the same feasible set; plans move at round-off,
 ≤ 2.2e-8 relative in ``scripts/check_planner_identical.py``'s cases), and the sweep grids
 take the scan's settings where they lie within half a step (the signatures' points move).
-The
+It was re-recorded again after the speed work of the stop after that (the grid law's first
+jerk pass from the second-order LP's basis, Devex pricing and whole-LP passes: plans within
+2.2e-8 relative; the vectorised TCP kinematics: TCP traces at round-off; the
+Levenberg–Marquardt fit polish: ψ at the optimiser's tolerance): 6 of 15 artefacts stayed
+bit-identical against the old baseline (among them the demo's written r4.mod and the plan
+table), the others moved at those levels. The
 first baseline (commit 5a17571, before the architecture moves) stopped matching when the
 fidelity work (torque-limited motion, data-set rules, gear loss) changed the numbers on
 purpose; before the next refactor, record a new baseline from the commit it starts at.
