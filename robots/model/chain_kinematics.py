@@ -26,8 +26,11 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-_AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0)}
-_AXES["JointModelRZ"] = (0.0, 0.0, 1.0)
+_AXES = {
+    "JointModelRX": (1.0, 0.0, 0.0),
+    "JointModelRY": (0.0, 1.0, 0.0),
+    "JointModelRZ": (0.0, 0.0, 1.0),
+}
 
 
 def _axis(joint) -> np.ndarray | None:

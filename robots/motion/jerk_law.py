@@ -295,7 +295,8 @@ class _GridLP:
         self.matrix = (a.indptr.astype(np.int32), a.indices.astype(np.int32), a.data)
         self.basis = None  # the basis the next pass starts from (None: HiGHS's slack basis)
         self.highs = h
-        self._pass_model()
+        if second_order:  # the jerk LP is passed by each pass (solve), this one once here
+            self._pass_model()
 
     def _pass_model(self) -> None:
         """The whole LP to HiGHS, through passModel's array form (one copy of each buffer; a
@@ -328,8 +329,7 @@ class _GridLP:
         HiGHS takes the basis as alien and completes it with slacks."""
         b2 = second.highs.getBasis()
         basic, lower = highspy.HighsBasisStatus.kBasic, highspy.HighsBasisStatus.kLower
-        n_rows = self.highs.getNumRow()
-        n_slack = n_rows - self.node_row0 - self.n_node_rows
+        n_slack = len(self.row_lower) - self.node_row0 - self.n_node_rows
         node = list(b2.row_status)[second.node_row0 : second.node_row0 + second.n_node_rows]
         basis = highspy.HighsBasis()
         basis.col_status = list(b2.col_status)

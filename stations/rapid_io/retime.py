@@ -164,7 +164,10 @@ def refine_setting(
             slope = -1.0
             if last is not None and point[0] != last[0] and point[1] != last[1]:
                 slope = (math.log(point[1]) - math.log(last[1])) / (point[0] - last[0])
-            slope = min(slope, -0.05)  # falling, and no vanishing slope (a flat stretch)
+            # falling, and never flatter than d ∝ value^−0.05 (choice: on a flat stretch a
+            # vanishing slope would send the step to the range's end; the doubling below
+            # still reaches the target from there)
+            slope = min(slope, -0.05)
             step = (log_aim - math.log(point[1])) / slope
             if last is not None:
                 growth *= 2.0
