@@ -5,7 +5,9 @@ grid is placed in parameter space so that the durations spread from the fastest 
 about ``span``·d̲ (2.5 by default): a coarse duration-only scan (``scan_duration_s``: no
 energy, and for the real robot a coarse sample rate) finds where the parameter starts to
 bind (the "knee": above it the move is limited by something else and the duration does not
-change) and where the duration reaches ``span``·d̲; the sweep points are
+change) and where the duration reaches ``span``·d̲ (geometric steps, but once two scan
+points bind, a step aimed at span·d̲ by the power law through them, :func:`_aimed_step`;
+a last scan point just beyond span·d̲ is the grid's end); the sweep points are
 then geometric in the parameter between the two, and only they are run through the energy
 chain. Sweeping stops early once the energy minimum is clear (two points past the minimum
 that are both ``stop_rise`` above it) and the durations have reached ``stop_after_span``·d̲,
@@ -46,6 +48,15 @@ _KNEE_PARAMETERS = ("v_tcp", "v_ori")
 _SCAN_STEPS_WITH_KNEE = 2
 _SCAN_STEPS_WITHOUT_KNEE = 1
 _MIN_POINTS_BEFORE_STOP = 6
+# Where the scan aims at the duration it must reach (_aimed_step), it aims this much beyond
+# it [1] (choice: the power law through the last two points under-estimates how fast the
+# duration grows as a cruise takes over, so it falls a little short more often than long;
+# 3 % beyond brackets the target with one step in most sweeps, and the grid's end is
+# interpolated between the two points that bracket it).
+_AIM_BEYOND = 1.03
+# A last scan point at most this far beyond span·d̲ [1] is the grid's end itself, instead of
+# the setting interpolated at span·d̲ (one plan fewer; the sweep then spans up to 6 % more).
+_END_BEYOND = 1.06
 
 
 @dataclass(frozen=True)
@@ -210,8 +221,10 @@ def sweep_grid(
     knee = parameter in _KNEE_PARAMETERS
     ratio = span ** (1.0 / (_SCAN_STEPS_WITH_KNEE if knee else _SCAN_STEPS_WITHOUT_KNEE))
     scan_p, scan_d = [p_ref], [scan(p_ref)]
+    flat = FLAT_FRACTION * scan_d[0] + evaluator.scan_resolution_s
     while len(scan_p) < _MAX_SCAN and scan_p[-1] > p_low and scan_d[-1] < span * scan_d[0]:
-        scan_p.append(p_low if scan_p[-1] / ratio < p_low * (1 + 1e-9) else scan_p[-1] / ratio)
+        step = _aimed_step(scan_p, scan_d, span * scan_d[0], flat, ratio)
+        scan_p.append(p_low if scan_p[-1] / step < p_low * (1 + 1e-9) else scan_p[-1] / step)
         scan_d.append(scan(scan_p[-1]))
     d0 = scan_d[0]
     unit = PARAMETER_UNITS[parameter]
@@ -232,7 +245,6 @@ def sweep_grid(
     # flat stretches; for AccSet the program's own value stays the first point.
     i_flat = 0
     if knee:
-        flat = FLAT_FRACTION * d0 + evaluator.scan_resolution_s
         while i_flat + 1 < len(d_arr) and abs(d_arr[i_flat + 1] - d0) <= flat:
             i_flat += 1
     p_start = float(p_arr[i_flat])
@@ -249,6 +261,8 @@ def sweep_grid(
     d_tail, p_tail = np.maximum.accumulate(d_arr[i_flat:]), p_arr[i_flat:]
     keep = np.concatenate([[True], np.diff(d_tail) > 0.0])
     p_end = _interp_log(d_end, d_tail[keep], p_tail[keep])
+    if span * d0 <= d_arr[-1] <= _END_BEYOND * span * d0 and p_arr[-1] < p_knee:
+        p_end = float(p_arr[-1])  # the last scan point, just beyond the span: planned already
     grid = np.geomspace(p_knee, p_end, n_points)[1:]
     grid[-1] = p_end  # geomspace's round-off must not step below the controller's floor
     grid = np.clip(grid, p_low, p_ref)
@@ -259,6 +273,27 @@ def sweep_grid(
         f"{d0:.4f} s → ≈{d_end:.4f} s ({d_end / d0:.2f}×)"
     )
     return values, scanned, msg
+
+
+def _aimed_step(
+    scan_p: list[float],
+    scan_d: list[float],
+    d_target: float,
+    flat: float,
+    ratio: float,
+) -> float:
+    """The factor the scan divides its last setting by next: ``ratio``, or, where its last
+    two points both bind (durations more than ``flat`` [s] apart), the factor that the power
+    law through them (d ∝ p^−α) says reaches ``d_target`` · _AIM_BEYOND, if that is larger;
+    at most ratio² (where d grows slowly with p the fixed ratio took up to 12 scans to reach
+    the target, of which the grid reuses ~5: the others were plans for nothing; past the
+    knee d(p) bends up in log-log, so the power law's aim lands beyond the target, and the
+    cap keeps that overshoot within what interpolating the grid's end can bridge)."""
+    if len(scan_p) < 2 or scan_d[-1] - scan_d[-2] <= flat or scan_d[-2] - scan_d[0] <= flat:
+        return ratio
+    alpha = math.log(scan_d[-1] / scan_d[-2]) / math.log(scan_p[-2] / scan_p[-1])
+    aim = (_AIM_BEYOND * d_target / scan_d[-1]) ** (1.0 / alpha)
+    return float(min(max(ratio, aim), ratio * ratio))
 
 
 def _reuse_scan_points(grid: np.ndarray, scanned: np.ndarray, step: float) -> None:

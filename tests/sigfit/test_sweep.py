@@ -156,3 +156,29 @@ def test_a_sweep_plans_fewer_settings_than_it_scans_and_sweeps():
             sweep = sweep_operation(op, rec, parameter, c, n_points=12, stop_rise=None)
             reused += len(set(sweep.parameter_values[1:]) & set(scanned))
     assert reused > 0
+
+
+def test_aimed_scan_step_reaches_a_power_law_target_in_one_step():
+    """_aimed_step on an exact power law d = c·p^−α (random c, α, target): from two binding
+    points the aimed factor lands on the target × _AIM_BEYOND (to round-off) when that is
+    within [ratio, ratio²]; otherwise it is clamped there; and before two points bind it is
+    the fixed ratio."""
+    from sigfit.sweep import _AIM_BEYOND, _aimed_step
+
+    rng = np.random.default_rng(11)
+    for _ in range(500):
+        c, alpha, ratio = rng.uniform(0.5, 3.0), rng.uniform(0.2, 1.5), rng.uniform(1.2, 2.0)
+        p = [2.0, 2.0 / ratio, 2.0 / ratio**2]
+        d = [c * 2.0**-alpha] + [c * x**-alpha for x in p[1:]]
+        d_target = d[2] * rng.uniform(1.01, 6.0)
+        step = _aimed_step(p, d, d_target, 1e-9, ratio)
+        aim = (_AIM_BEYOND * d_target / d[2]) ** (1.0 / alpha)
+        assert ratio <= step <= ratio * ratio + 1e-12
+        if ratio < aim < ratio * ratio:
+            # on the law itself the aimed setting's duration is the target × _AIM_BEYOND
+            assert c * (p[2] / step) ** -alpha == pytest.approx(_AIM_BEYOND * d_target, rel=1e-9)
+        else:
+            assert step == pytest.approx(min(max(aim, ratio), ratio * ratio), rel=1e-12)
+        # a first step, or a last step that did not bind (flat), keeps the fixed ratio
+        assert _aimed_step(p[:1], d[:1], d_target, 1e-9, ratio) == ratio
+        assert _aimed_step(p, [d[0], d[0], d[0]], d_target, 1e-9, ratio) == ratio
