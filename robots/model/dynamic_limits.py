@@ -56,6 +56,7 @@ torque limit.
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 
@@ -335,6 +336,16 @@ JOINT_LINE_SAMPLES = 25
 _LINE_SPEED_FRACTIONS = 1.0 - np.arange(32) / 32.0
 
 
+#: :func:`path_torque_coefficients` results kept in this process [1] (choice: a sweep plans an
+#: operation's linear groups at ~12 settings on the same joint path, and the coefficients
+#: (three RNEA per sample) do not depend on the setting; a Station A batch has ~50 groups,
+#: each with its path and the single-axis calls of :func:`single_axis_accelerations`).
+COEFFICIENT_MEMO_SIZE = 512
+#: by (the model objects' ids, a digest of q, q′, q″); an entry holds the model objects
+#: themselves, so a hit is the same model (an id is only reused after its object is gone)
+_COEFFICIENTS: dict = {}
+
+
 def path_torque_coefficients(
     pin_model: pin.Model,
     drive: DriveParameters,
@@ -357,11 +368,20 @@ def path_torque_coefficients(
 
     Returns:
         (a [N·m per unit path acceleration], b [N·m per unit path speed²], c [N·m]). Each
-        shape (n_samples, n_joints).
+        shape (n_samples, n_joints), read-only: memoised (:data:`COEFFICIENT_MEMO_SIZE`),
+        the same arrays for every call with the same model objects and doubles.
     """
     q = np.atleast_2d(np.asarray(q, dtype=float))
     d1 = np.atleast_2d(np.asarray(dq_ds, dtype=float))
     d2 = np.atleast_2d(np.asarray(d2q_ds2, dtype=float))
+    h = hashlib.blake2b(digest_size=16)
+    for x in (q, d1, d2):
+        h.update(repr(x.shape).encode())
+        h.update(np.ascontiguousarray(x).tobytes())
+    key = (id(pin_model), id(drive), id(balancer), h.digest())
+    hit = _COEFFICIENTS.get(key)
+    if hit is not None and hit[0] is pin_model and hit[1] is drive and hit[2] is balancer:
+        return hit[3]
     data = pin_model.createData()
     zero = np.zeros(pin_model.nv)
     rnea = pin.rnea
@@ -372,6 +392,11 @@ def path_torque_coefficients(
     a = a - gravity + rotor * d1
     b = b - gravity + rotor * d2
     c = gravity if balancer is None else gravity - balancer.torque_nm(q)
+    for x in (a, b, c):
+        x.setflags(write=False)  # shared by every later call with the same path
+    if len(_COEFFICIENTS) >= COEFFICIENT_MEMO_SIZE:
+        _COEFFICIENTS.clear()
+    _COEFFICIENTS[key] = (pin_model, drive, balancer, (a, b, c))
     return a, b, c
 
 

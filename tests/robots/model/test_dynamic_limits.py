@@ -130,3 +130,28 @@ def test_margin_must_be_a_share(robot_cache):
         torque_limited_accelerations(
             robot.pin_model, robot.drive, robot.limits, robot.balancer, q, torque_margin=1.5
         )
+
+
+def test_path_torque_coefficients_memo_is_a_fresh_computation_per_model(robot_cache, rng):
+    """The memo of path_torque_coefficients: a repeated call returns the doubles of a fresh
+    computation (bit-identical, read-only), and a robot carrying another tool on the same
+    q, q′, q″ gets its own coefficients, never the first robot's (its ids differ; a model
+    with a heavier tool needs more torque for the same motion, so a stale hit would show)."""
+    import robots.model.dynamic_limits as dl
+
+    gun = robot_cache("irb6640", "spot_gun")
+    bare = robot_cache("irb6640", "none")
+    q = rng.uniform(-1.0, 1.0, (40, 6))
+    d1, d2 = rng.normal(size=(40, 6)), rng.normal(size=(40, 6))
+
+    def coeffs(robot):
+        return dl.path_torque_coefficients(robot.pin_model, robot.drive, robot.balancer, q, d1, d2)
+
+    first = coeffs(gun)
+    again = coeffs(gun)
+    dl._COEFFICIENTS.clear()
+    fresh = coeffs(gun)
+    for x, y, z in zip(first, again, fresh, strict=True):
+        assert np.array_equal(x, z) and np.array_equal(y, z) and not x.flags.writeable
+    other = coeffs(bare)
+    assert not np.allclose(other[2], first[2])  # the gun's weight is in c = g − τ_bal
