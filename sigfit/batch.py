@@ -13,8 +13,9 @@ numbers as an uninterrupted one.
 
 :func:`run_batch` reads as check arguments → journal → execute → assemble.
 
-Execution: in-process (``workers=1``), a local ``ProcessPoolExecutor`` (default), or a Dask
-cluster (``scheduler=ADDRESS`` or ``"local"``), imported only when asked for (extra ``dask``).
+Execution: in-process (``workers=1``), a local pool of worker processes (default,
+:mod:`sigfit.pool`: each program's units where it was prepared), or a Dask cluster
+(``scheduler=ADDRESS`` or ``"local"``), imported only when asked for (extra ``dask``).
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ from sigfit.fit import QualityBar, fit_exp2
 from sigfit.journal import Journal, JournalEntry
 from sigfit.library import SignatureLibrary, SweepNote
 from sigfit.operation import PARAMETERS, Operation, operation_info, operations
+from sigfit.pool import run_affine
 from sigfit.signature import Signature
 from sigfit.sweep import sweep_operation
 
@@ -155,39 +157,32 @@ def _exit_with_parent(parent_pid: int) -> None:
     threading.Thread(target=watch, daemon=True, name="esig-parent-watch").start()
 
 
-def _executor(workers: int, scheduler: str | None, dask_processes: bool):
-    """(submit(fn, arg) -> future, iterate-as-completed(futures), close())."""
-    if scheduler is not None:
-        try:
-            import distributed
-        except ImportError as e:
-            raise SweepError(
-                "a Dask scheduler needs the optional extra: pip install 'esig[dask]'"
-            ) from e
-        if scheduler == "local":
-            cluster = distributed.LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=dask_processes,
-                dashboard_address=None,
-            )
-            client = distributed.Client(cluster)
-        else:
-            cluster, client = None, distributed.Client(scheduler)
+def _executor(workers: int, scheduler: str, dask_processes: bool):
+    """A Dask client's (submit(fn, arg) -> future, iterate-as-completed(futures), close())."""
+    try:
+        import distributed
+    except ImportError as e:
+        raise SweepError(
+            "a Dask scheduler needs the optional extra: pip install 'esig[dask]'"
+        ) from e
+    if scheduler == "local":
+        cluster = distributed.LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=dask_processes,
+            dashboard_address=None,
+        )
+        client = distributed.Client(cluster)
+    else:
+        cluster, client = None, distributed.Client(scheduler)
 
-        def close() -> None:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+    def close() -> None:
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
-        # pure=False: each unit runs once even if two carry equal arguments.
-        return (lambda fn, arg: client.submit(fn, arg, pure=False)), distributed.as_completed, close
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    pool = ProcessPoolExecutor(
-        max_workers=workers, initializer=_exit_with_parent, initargs=(os.getpid(),)
-    )
-    return pool.submit, as_completed, lambda: pool.shutdown(wait=True, cancel_futures=True)
+    # pure=False: each unit runs once even if two carry equal arguments.
+    return (lambda fn, arg: client.submit(fn, arg, pure=False)), distributed.as_completed, close
 
 
 @dataclass(frozen=True)
@@ -320,33 +315,47 @@ def _execute(
     def prepare_task(i: int) -> tuple:
         return (batch.evaluator, batch.programs[i], batch.operations[i])
 
+    def unit(ref: _UnitRef, context: tuple) -> BatchUnit:
+        return BatchUnit(
+            key=ref.key,
+            operation=ref.operation,
+            context=context[ref.operation.index],
+            parameter=ref.parameter,
+            n_points=batch.n_points,
+            span=batch.span,
+            seed=batch.unit_seed(ref),
+            dataset=batch.dataset,
+            evaluator=batch.evaluator,
+            bar=batch.bar,
+        )
+
     def units(contexts: dict[int, tuple]) -> list[BatchUnit]:
-        return [
-            BatchUnit(
-                key=ref.key,
-                operation=ref.operation,
-                context=contexts[ref.program_index][ref.operation.index],
-                parameter=ref.parameter,
-                n_points=batch.n_points,
-                span=batch.span,
-                seed=batch.unit_seed(ref),
-                dataset=batch.dataset,
-                evaluator=batch.evaluator,
-                bar=batch.bar,
-            )
-            for ref in todo
-        ]
+        return [unit(ref, contexts[ref.program_index]) for ref in todo]
 
     if not todo:
         return {}
     if batch.workers == 1 and scheduler is None:
         contexts = {i: _prepare(prepare_task(i)) for i in need}
-        for unit in units(contexts):
-            record(run_unit(unit))
+        for u in units(contexts):
+            record(run_unit(u))
         return contexts
+    if scheduler is None:  # the local pool: a program's units where it was prepared
+        prepared = run_affine(
+            batch.workers,
+            [prepare_task(i) for i in need],
+            [sum(_expected_cost(r) for r in todo if r.program_index == i) for i in need],
+            _prepare,
+            lambda k, context: [unit(r, context) for r in todo if r.program_index == need[k]],
+            run_unit,
+            _expected_cost,
+            record,
+            initializer=_exit_with_parent,
+            initargs=(os.getpid(),),
+        )
+        return {need[k]: context for k, context in prepared.items()}
     submit, completed, close = _executor(batch.workers, scheduler, dask_processes)
     try:
-        # Preparing (the real robot plans each whole program once) runs in the workers too.
+        # Preparing (the real robot plans each operation once) runs in the workers too.
         pending = {i: submit(_prepare, prepare_task(i)) for i in need}
         contexts = {i: f.result() for i, f in pending.items()}
         # Longest first, so that the last unit to start is a short one and no worker idles

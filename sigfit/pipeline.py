@@ -19,6 +19,7 @@ from robots.rapid.program import Program
 from sigfit.errors import SweepError
 from sigfit.evaluator import PlannedPoint, PointEnergy
 from sigfit.operation import Operation
+from sigfit.operation import operations as operations_of
 
 # The grid-placing scan needs durations only; the sampler's cost is per sample, and the
 # planner rounds a duration up to whole samples, so 250 Hz costs a quarter of 1 kHz and errs by
@@ -37,10 +38,22 @@ def _timeline(
     """(robot as loaded, kinematics, timeline, final state) of one operation at one setting,
     once per process (:func:`_planned`)."""
     instructions, settings = operation.with_parameter(parameter, value)
+    key = (robot_name, tool, instructions, settings, context)
+    if key in _REFERENCE:
+        return _REFERENCE[key]
     try:
-        return _planned(robot_name, tool, instructions, settings, context)
+        return _planned(*key)
     except RobotsError as e:
         raise SweepError(f"{operation.describe()}: {parameter} = {value:.6g}: {e}") from e
+
+
+#: The plans :meth:`PipelineEvaluator.prepare` makes (each operation at the program's own
+#: settings, from where the one before it ends), by :func:`_planned`'s key: the first point of
+#: both of the operation's sweeps, which a batch runs in the process that prepared the
+#: program (:mod:`sigfit.pool`). Bounded [plans] (choice: a Station A program has ~15
+#: operations, a worker prepares a few programs; ~0.5 MB a plan): the oldest half goes.
+_REFERENCE: dict = {}
+_REFERENCE_SIZE = 96
 
 
 @functools.lru_cache(maxsize=32)  # a sweep's scan has at most ~8 settings before its first point
@@ -126,36 +139,35 @@ class PipelineEvaluator:
         }
 
     def prepare(self, program: Program, operations: tuple[Operation, ...]) -> tuple[object, ...]:
-        """Plan the whole program once; an operation starts from the joint configuration the
-        robot stands in when the operation's first instruction begins (the previous stop):
-        the cycle's sample at ``sample_rate_hz`` nearest that instant, as ``plan_program``
-        samples it (only those samples are evaluated: the same doubles, without sampling a
-        minute of motion)."""
-        from robots.motion import MotionSettings, start_of_cycle
-        from robots.motion.load import loaded_robot
-        from robots.motion.planner import plan_timeline
-        from robots.motion.sampling import joint_states_at, n_samples
+        """Where the robot stands when each operation starts, at rest [rad]: the first
+        operation at the cycle's start (``robots.motion.start_of_cycle``: the program's last
+        stop point), each later one where the one before it ends, planned as its sweeps plan
+        it at the program's own settings (:meth:`_timeline`, from the previous one's end).
+        Those plans are kept (:data:`_REFERENCE`): they are the first point of both of the
+        operation's sweeps. The start of an operation not in ``operations`` is planned all
+        the same (the chain runs through every operation of the program)."""
+        from robots.motion import start_of_cycle
 
-        try:  # plan_program(program, robot), without the sampling
-            q0 = start_of_cycle(program, self.robot)
-            robot = loaded_robot(self.robot, program.instructions)
-            kin = _kinematics(robot)
-            tl, state = plan_timeline(kin, robot, program.instructions, q0, MotionSettings(), 1.4)
+        try:
+            q = start_of_cycle(program, self.robot)
         except RobotsError as e:
             raise SweepError(f"{program.path}: cannot plan the program: {e}") from e
-        starts = {e.index: float(t) for e, t in zip(tl.entries, tl.entry_starts, strict=True)}
-        t = np.arange(n_samples(tl.t, self.sample_rate_hz)) * (1.0 / self.sample_rate_hz)
-        ks = []
-        for op in operations:
-            t_start = starts.get(op.instruction_indices[0])
-            if t_start is None:
-                raise SweepError(
-                    f"{op.describe()}: instruction {op.instruction_indices[0]} is "
-                    "not in the planned trajectory"
-                )
-            ks.append(int(np.argmin(np.abs(t - t_start))))
-        q = joint_states_at(tl, t[np.array(ks, dtype=int)], state)[0]
-        return tuple(np.array(row, dtype=float) for row in q)
+        starts = {}
+        for op in operations_of(program):
+            q0 = tuple(float(x) for x in q)
+            starts[op.operation_id] = q0
+            value = op.reference_value("v_tcp")  # the program's own code (a cap nothing meets)
+            key = (self.robot_ref, self.tool, *op.with_parameter("v_tcp", value), q0)
+            if key not in _REFERENCE:
+                if len(_REFERENCE) >= _REFERENCE_SIZE:
+                    for old in list(_REFERENCE)[: _REFERENCE_SIZE // 2]:
+                        del _REFERENCE[old]
+                _REFERENCE[key] = self._timeline(op, q0, "v_tcp", value)
+            q = _REFERENCE[key][3].position_rad
+        missing = [op.operation_id for op in operations if op.operation_id not in starts]
+        if missing:
+            raise SweepError(f"{program.path}: operations {missing} are not the program's")
+        return tuple(np.array(starts[op.operation_id], dtype=float) for op in operations)
 
     @property
     def scan_resolution_s(self) -> float:

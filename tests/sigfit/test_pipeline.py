@@ -145,3 +145,20 @@ def test_real_unit_is_the_same_in_another_process(pipeline):
         there = pool.submit(run_unit, unit).result()
     assert here.to_json() == there.to_json()  # bit-identical floats (repr), every data set
     assert set(here.sweep.energies_j) == {"simulated", "torque_based", "measured"}
+
+
+def test_prepared_starts_are_where_the_whole_cycle_stands(pipeline):
+    """PipelineEvaluator.prepare chains the operations (each from where the one before it
+    ends); the whole program planned at once (plan_program, an independent path through the
+    planner) stands at the same joint configuration when each operation begins: within
+    1e-6 rad (its sample nearest that instant may lie up to 0.5 ms into the next move, which
+    starts from rest under a jerk limit: |Δq| ~ j·t³/6 < 1e-8 rad)."""
+    from robots.motion import plan_program
+
+    prog, ops, ev, ctx = pipeline
+    traj = plan_program(prog, ev.robot)
+    starts = {p.index: p.start_s for p in traj.instructions}
+    t = np.asarray(traj.t)
+    for op, c in zip(ops, ctx, strict=True):
+        k = int(np.argmin(np.abs(t - starts[op.instruction_indices[0]])))
+        assert np.max(np.abs(np.asarray(traj.q)[k] - c)) < 1e-6, op.operation_id
