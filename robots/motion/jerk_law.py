@@ -38,10 +38,8 @@ itself (:meth:`_GridLP._add_outer_time`: its tangents at ṡ = σ·√2^(−k)),
 retry only; where the first-order passes succeed nothing changes.
 
 The law is realised in time by :class:`robots.motion.grid_profile.GridProfile` (interval
-durations ∫ds/ṡ), and that realisation, not the LP, is what is checked: on samples at most
-0.25 ms apart every joint's velocity, acceleration and jerk, the torque bound and the TCP
-limit (:func:`law_stretch`); a realisation that lacks c > 1 is run c times slower, which
-holds exactly (q̇/c, q̈/c², q⃛/c³, dynamic torque /c²).
+durations ∫ds/ṡ), and that realisation, not the LP, is what is checked
+(:func:`robots.motion.law_check.law_stretch`), and stretched in time where it lacks a limit.
 """
 
 from __future__ import annotations
@@ -59,6 +57,7 @@ from scipy.sparse import coo_matrix
 from robots.errors import MotionError
 from robots.motion.grid_profile import GridProfile
 from robots.motion.half_planes import facet_rows
+from robots.motion.law_check import law_stretch
 from robots.motion.linear_path import LinearPath
 from robots.motion.move_limits import MoveLimits
 from robots.motion.settings import TORQUE_CHECK_SHARE
@@ -93,12 +92,6 @@ DECAY = 0.5
 #: 1/32 of the node's speed bound, where a zero x costs 48 × the node's time at that bound).
 OUTER_TANGENTS = 11
 OUTER_RATIO = math.sqrt(2.0)
-#: Longest sample spacing of the realisation's check [s].
-CHECK_STEP_S = 2.5e-4
-#: Samples the check evaluates at once [1] (choice: its (samples, joints) temporaries of
-#: ~100 kB each stay in cache; grid_law ~8 % less CPU than one block per law on Station A's
-#: R4, whose laws have ~13 000 samples; 4096 measured the same, 1024 less good).
-CHECK_BLOCK = 2048
 #: 8-point Gauss-Legendre nodes and weights on [-1, 1] of :func:`_realise` (computed once)
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(8)
 
@@ -586,87 +579,3 @@ def _realise(s, dl, x, u, from_rest: bool) -> GridProfile | None:
         return None
     t = np.concatenate([[0.0], np.cumsum(h)])
     return GridProfile(s.copy(), t, sd, np.asarray(u, float).copy())
-
-
-def law_stretch(prof: GridProfile, path: LinearPath, derivs, spline, lim: MoveLimits) -> float:
-    """How much the realised law must be stretched in time to keep every joint limit, the
-    torque bound and the TCP/orientation limit (c ≤ 1: it keeps them; inf: s(t) runs
-    backwards somewhere, not a law).
-
-    Exact q̇ = q′ṡ, q̈ = q′s̈ + q″ṡ², q⃛ = q′s⃛ + 3q″ṡs̈ + q‴ṡ³ on samples at most
-    CHECK_STEP_S apart and at every node, each sample below its limit by what the quantity
-    can move before the next sample (:func:`_slack`: the derivative of the quantity at the
-    sample and its neighbours — joint snap q⁗ = q′s⁗ + 4q″ṡs⃛ + 3q″s̈² + 6q‴ṡ²s̈ + q⁗ṡ⁴ for
-    the jerk — × 1.5 × dt/2; the 1.5: between samples ≤ 0.25 ms apart the derivative of these
-    paths changes by far less than half). The samples go CHECK_BLOCK at a time, each block
-    with its two neighbours for the slack: every quantity is per sample, so the numbers are
-    those of one block.
-    """
-    t = _check_times(prof.t_nodes)
-    sv, sd, sdd, sddd, sdddd = prof.evaluate(t, snap=True)
-    if np.min(sd) < -1e-9 or np.any(np.diff(sv) < -1e-12):
-        return math.inf
-    spacing = _spacing(t)
-    d4 = spline.derivative(4) if spline.k >= 4 else None
-    r_v = r_a = r_j = r_p = -math.inf
-    r_t = 0.0
-    n = len(t)
-    for lo in range(0, n, CHECK_BLOCK):
-        hi = min(lo + CHECK_BLOCK, n)
-        a, b = max(lo - 1, 0), min(hi + 1, n)  # the block and its neighbours, for _slack
-        inner = slice(lo - a, hi - a)
-        x, v, vv, vvv, v4 = sv[a:b], sd[a:b], sdd[a:b], sddd[a:b], sdddd[a:b]
-        q1, q2, q3 = (d(x) for d in derivs)
-        q4 = np.zeros_like(q1) if d4 is None else d4(x)
-        qd = q1 * v[:, None]
-        qdd = q1 * vv[:, None] + q2 * (v * v)[:, None]
-        qddd = q1 * vvv[:, None] + 3.0 * q2 * (v * vv)[:, None] + q3 * (v**3)[:, None]
-        q4t = (
-            q1 * v4[:, None]
-            + 4.0 * q2 * (v * vvv)[:, None]
-            + 3.0 * q2 * (vv * vv)[:, None]
-            + 6.0 * q3 * (v * v * vv)[:, None]
-            + q4 * (v**4)[:, None]
-        )
-        gap = spacing[a:b]
-        j = (np.abs(qddd) + _slack(gap, q4t)) / lim.max_jerk_rad_s3
-        r_j = max(r_j, float(np.max(j[inner])))
-        acc = (np.abs(qdd) + _slack(gap, qddd)) / lim.max_acceleration_rad_s2
-        r_a = max(r_a, float(np.max(acc[inner])))
-        vel = (np.abs(qd) + _slack(gap, qdd)) / lim.max_velocity_rad_s
-        r_v = max(r_v, float(np.max(vel[inner])))
-        if lim.torque is not None:
-            r_t = max(r_t, lim.torque.ratio(sv[lo:hi], sd[lo:hi], sdd[lo:hi]) / TORQUE_CHECK_SHARE)
-        tcp = (v + _slack(gap, vv[:, None])[:, 0])[inner] / path.speed_limit(sv[lo:hi])
-        r_p = max(r_p, float(np.max(tcp)))
-    return max(r_v, math.sqrt(max(r_a, 0.0)), float(np.cbrt(r_j)), math.sqrt(r_t), r_p) * (1 + 1e-6)
-
-
-def _check_times(t_nodes: np.ndarray) -> np.ndarray:
-    """The check's sample times: each node interval cut into m = max(⌈h/CHECK_STEP_S⌉, 4)
-    equal steps, and the last node. The doubles of ``np.linspace(t_i, t_i+1, m + 1)[:-1]``
-    per interval (k·(h/m) + t_i, k = 0 … m−1), in one pass over all intervals."""
-    h = t_nodes[1:] - t_nodes[:-1]
-    m = np.maximum(np.ceil(h / CHECK_STEP_S).astype(np.int64), 4)
-    interval = np.repeat(np.arange(len(h)), m)
-    k = (np.arange(int(m.sum())) - np.repeat(np.cumsum(m) - m, m)).astype(float)
-    return np.concatenate([k * (h / m)[interval] + t_nodes[:-1][interval], t_nodes[-1:]])
-
-
-def _spacing(t: np.ndarray) -> np.ndarray:
-    """The longer of each sample's two spacings [s] (the first and last sample: their one)."""
-    gaps = np.diff(t)
-    return np.maximum(np.concatenate([gaps[:1], gaps]), np.concatenate([gaps, gaps[-1:]]))
-
-
-def _slack(spacing: np.ndarray, derivative: np.ndarray) -> np.ndarray:
-    """What a quantity can move between a sample and its neighbours, given its derivative at
-    the samples (shape (n, dof)) and the samples' :func:`_spacing`: the largest |derivative|
-    of the sample and its two neighbours × 1.5 × the longer of its two spacings / 2. Local,
-    so that the short intervals next to a stop, where the snap is large but the samples are
-    dense, do not set the slack of the whole law."""
-    d = np.abs(derivative)
-    near = d.copy()
-    np.maximum(near[1:], d[:-1], out=near[1:])
-    np.maximum(near[:-1], d[1:], out=near[:-1])
-    return 0.75 * spacing[:, None] * near
