@@ -568,17 +568,22 @@ class PathTorque:
         # the planner interpolates them ~100 times per move at ~1000 samples each, and one
         # gather of the stacked rows costs a quarter of four (the same doubles: x[i+1] - x[i]
         # and s[i+1] - s[i] are the subtractions the interpolation made before).
+        # Kept flat, (n - 1, 4·n_joints): a gather of 2-D rows costs ~60 % of one of (4, n_joints)
+        # blocks.
         rows = np.stack([self.a, self.b, self.lower, self.upper], axis=1)  # (n, 4, n_joints)
-        object.__setattr__(self, "_rows", rows[:-1])
-        object.__setattr__(self, "_steps", rows[1:] - rows[:-1])
+        flat = rows.reshape(len(rows), -1)
+        object.__setattr__(self, "_rows", flat[:-1])
+        object.__setattr__(self, "_steps", flat[1:] - flat[:-1])
         object.__setattr__(self, "_ds", self.s[1:] - self.s[:-1])
 
     def at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(a, b, lower, upper) interpolated at ``s``. Each shape (len(s), n_joints)."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
         i = np.clip(np.searchsorted(self.s, s, side="right") - 1, 0, len(self.s) - 2)
-        w = np.clip((s - self.s[i]) / self._ds[i], 0.0, 1.0)[:, None, None]
-        out = self._rows[i] + w * self._steps[i]
+        w = np.clip((s - self.s[i]) / self._ds.take(i), 0.0, 1.0)[:, None]
+        out = self._rows.take(i, axis=0)
+        out += w * self._steps.take(i, axis=0)
+        out = out.reshape(len(s), 4, -1)
         return out[:, 0], out[:, 1], out[:, 2], out[:, 3]
 
     def ratio(self, s: np.ndarray, sd: np.ndarray, sdd: np.ndarray) -> float:
@@ -586,7 +591,8 @@ class PathTorque:
         bound; a profile run c times slower scales it by 1/c²."""
         a, b, lower, upper = self.at(s)
         dyn = a * np.asarray(sdd)[:, None] + b * (np.asarray(sd) ** 2)[:, None]
-        return float(np.max(np.where(dyn >= 0.0, dyn / upper, dyn / lower), initial=0.0))
+        # the bound of each sign, then one division (the quotients of dividing by both)
+        return float(np.max(dyn / np.where(dyn >= 0.0, upper, lower), initial=0.0))
 
     def room(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(|a|, |b|, min(upper, −lower)) at ``s``: |a|·|s̈| + |b|·ṡ² ≤ room is sufficient."""

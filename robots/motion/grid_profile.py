@@ -69,19 +69,20 @@ class GridProfile:
         k = self.time_scale
         tl = np.clip(np.asarray(t, float) / k, 0.0, self.t_nodes[-1])
         i = np.clip(np.searchsorted(self.t_nodes, tl, side="right") - 1, 0, len(self.t_nodes) - 2)
-        tau = tl - self.t_nodes[i]
-        c = self._coeffs[i]
-        s = c[:, 0] + tau * (
-            c[:, 1] + tau * (c[:, 2] + tau * (c[:, 3] + tau * (c[:, 4] + tau * c[:, 5])))
-        )
-        sd = c[:, 1] + tau * (
-            2 * c[:, 2] + tau * (3 * c[:, 3] + tau * (4 * c[:, 4] + tau * 5 * c[:, 5]))
-        )
-        sdd = 2 * c[:, 2] + tau * (6 * c[:, 3] + tau * (12 * c[:, 4] + tau * 20 * c[:, 5]))
-        sddd = 6 * c[:, 3] + tau * (24 * c[:, 4] + tau * 60 * c[:, 5])
+        tau = tl - self.t_nodes.take(i)
+        # each coefficient, and each multiple of one the derivatives use, gathered from its own
+        # contiguous column (the doubles that n·c[i, j] gave per sample before)
+        c = np.ascontiguousarray(self._coeffs.T)
+        c0, c1, c2, c3, c4, c5 = (col.take(i) for col in c)
+        c2x2, c3x3, c4x4 = ((m * c[j]).take(i) for m, j in ((2, 2), (3, 3), (4, 4)))
+        c3x6, c4x12, c4x24 = ((m * c[j]).take(i) for m, j in ((6, 3), (12, 4), (24, 4)))
+        s = c0 + tau * (c1 + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5))))
+        sd = c1 + tau * (c2x2 + tau * (c3x3 + tau * (c4x4 + tau * 5 * c5)))
+        sdd = c2x2 + tau * (c3x6 + tau * (c4x12 + tau * 20 * c5))
+        sddd = c3x6 + tau * (c4x24 + tau * 60 * c5)
         out = (np.clip(s, 0.0, self.length), sd / k, sdd / k**2, sddd / k**3)
         if snap:
-            return (*out, (24 * c[:, 4] + 120 * c[:, 5] * tau) / k**4)
+            return (*out, (c4x24 + (120 * c[5]).take(i) * tau) / k**4)
         return out
 
     def time_at(self, s_target: float) -> float:

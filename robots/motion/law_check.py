@@ -17,6 +17,7 @@ import numpy as np
 from robots.motion.grid_profile import GridProfile
 from robots.motion.linear_path import LinearPath
 from robots.motion.move_limits import MoveLimits
+from robots.motion.path_derivatives import PathDerivatives
 from robots.motion.settings import TORQUE_CHECK_SHARE
 
 #: Longest sample spacing of the realisation's check [s].
@@ -46,38 +47,40 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, spline, lim: MoveLi
     if np.min(sd) < -1e-9 or np.any(np.diff(sv) < -1e-12):
         return math.inf
     spacing = _spacing(t)
-    d4 = spline.derivative(4) if spline.k >= 4 else None
-    r_v = r_a = r_j = r_p = -math.inf
+    # the TCP limit: one sample at a time, so all samples at once
+    r_p = float(np.max((sd + _slack(spacing, sdd[:, None])[:, 0]) / path.speed_limit(sv)))
+    q = PathDerivatives(derivs)
+    r_v = r_a = r_j = -math.inf
     r_t = 0.0
     n = len(t)
     for lo in range(0, n, CHECK_BLOCK):
         hi = min(lo + CHECK_BLOCK, n)
         a, b = max(lo - 1, 0), min(hi + 1, n)  # the block and its neighbours, for _slack
         inner = slice(lo - a, hi - a)
-        x, v, vv, vvv, v4 = sv[a:b], sd[a:b], sdd[a:b], sddd[a:b], sdddd[a:b]
-        q1, q2, q3 = (d(x) for d in derivs)
-        q4 = np.zeros_like(q1) if d4 is None else d4(x)
+        v, vv, vvv, v4 = sd[a:b], sdd[a:b], sddd[a:b], sdddd[a:b]
+        q1, q2, q3, q4 = q.at(sv[a:b])
+        vsq = v * v
         qd = q1 * v[:, None]
-        qdd = q1 * vv[:, None] + q2 * (v * v)[:, None]
-        qddd = q1 * vvv[:, None] + 3.0 * q2 * (v * vv)[:, None] + q3 * (v**3)[:, None]
+        qdd = q1 * vv[:, None] + q2 * vsq[:, None]
+        qddd = q1 * vvv[:, None] + q2 * (3.0 * v * vv)[:, None] + q3 * (vsq * v)[:, None]
         q4t = (
             q1 * v4[:, None]
-            + 4.0 * q2 * (v * vvv)[:, None]
-            + 3.0 * q2 * (vv * vv)[:, None]
-            + 6.0 * q3 * (v * v * vv)[:, None]
-            + q4 * (v**4)[:, None]
+            + q2 * (4.0 * v * vvv + 3.0 * vv * vv)[:, None]
+            + q3 * (6.0 * vsq * vv)[:, None]
+            + q4 * (vsq * vsq)[:, None]
         )
         gap = spacing[a:b]
-        j = (np.abs(qddd) + _slack(gap, q4t)) / lim.max_jerk_rad_s3
-        r_j = max(r_j, float(np.max(j[inner])))
-        acc = (np.abs(qdd) + _slack(gap, qddd)) / lim.max_acceleration_rad_s2
-        r_a = max(r_a, float(np.max(acc[inner])))
-        vel = (np.abs(qd) + _slack(gap, qdd)) / lim.max_velocity_rad_s
-        r_v = max(r_v, float(np.max(vel[inner])))
+        j = _slack(gap, q4t)
+        j += np.abs(qddd)
+        r_j = max(r_j, float(np.max(j[inner] / lim.max_jerk_rad_s3)))
+        acc = _slack(gap, qddd)
+        acc += np.abs(qdd)
+        r_a = max(r_a, float(np.max(acc[inner] / lim.max_acceleration_rad_s2)))
+        vel = _slack(gap, qdd)
+        vel += np.abs(qd)
+        r_v = max(r_v, float(np.max(vel[inner] / lim.max_velocity_rad_s)))
         if lim.torque is not None:
             r_t = max(r_t, lim.torque.ratio(sv[lo:hi], sd[lo:hi], sdd[lo:hi]) / TORQUE_CHECK_SHARE)
-        tcp = (v + _slack(gap, vv[:, None])[:, 0])[inner] / path.speed_limit(sv[lo:hi])
-        r_p = max(r_p, float(np.max(tcp)))
     return max(r_v, math.sqrt(max(r_a, 0.0)), float(np.cbrt(r_j)), math.sqrt(r_t), r_p) * (1 + 1e-6)
 
 

@@ -29,8 +29,10 @@ def _exp3(w: np.ndarray) -> np.ndarray:
 
 # Septic Hermite basis on u in [0, 1]: value or slope at one end, zero 2nd and 3rd derivatives
 # at both, so a corner joins its lines with continuous curvature and continuous jerk (C³).
-def _h0(u):
-    return 1 - 35 * u**4 + 84 * u**5 - 70 * u**6 + 20 * u**7
+def _h0(u, p=None):
+    """h0(u); ``p``: u³ … u⁶, if known (u⁷ is one pow more)."""
+    _, p4, p5, p6 = _powers(u) if p is None else p
+    return 1 - 35 * p4 + 84 * p5 - 70 * p6 + 20 * u**7
 
 
 def _h1(u):
@@ -45,20 +47,29 @@ def _h5(u):
     return _h0(1 - u)
 
 
-def _dh0(u):
-    return -140 * u**3 + 420 * u**4 - 420 * u**5 + 140 * u**6
+def _powers(u):
+    """u³, u⁴, u⁵, u⁶: the powers the slope polynomials share (each is one pow, as before)."""
+    return u**3, u**4, u**5, u**6
 
 
-def _dh1(u):
-    return 1 - 80 * u**3 + 225 * u**4 - 216 * u**5 + 70 * u**6
+def _dh0(u, p=None):
+    p3, p4, p5, p6 = _powers(u) if p is None else p
+    return -140 * p3 + 420 * p4 - 420 * p5 + 140 * p6
 
 
-def _dh4(u):
-    return _dh1(1 - u)
+def _dh1(u, p=None):
+    p3, p4, p5, p6 = _powers(u) if p is None else p
+    return 1 - 80 * p3 + 225 * p4 - 216 * p5 + 70 * p6
 
 
-def _dh5(u):
-    return -_dh0(1 - u)
+def _dh4(u, p=None):
+    """dh4/du at u; ``p``: the powers of 1 − u, if known."""
+    return _dh1(1 - u, p)
+
+
+def _dh5(u, p=None):
+    """dh5/du at u; ``p``: the powers of 1 − u, if known."""
+    return -_dh0(1 - u, p)
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,15 +118,47 @@ class LinearPath:
             raise MotionError("LinearPath: corners need r > 0 and lines of non-zero length")
         e_in = r * ell[:-1] / np.where(lengths[:-1] > 0, lengths[:-1], 1.0)
         e_out = r * ell[1:] / np.where(lengths[1:] > 0, lengths[1:], 1.0)
+        s_points = np.concatenate([[0.0], np.cumsum(ell)])
         for name, v in (
             ("lengths", lengths),
             ("angles", angles),
             ("ell", ell),
-            ("s_points", np.concatenate([[0.0], np.cumsum(ell)])),
+            ("s_points", s_points),
             ("e_in", e_in),
             ("e_out", e_out),
         ):
             object.__setattr__(self, name, v)
+        entry, exit_ = s_points[1:-1] - e_in, s_points[1:-1] + e_out
+        # _locate finds a sample's corner by one search over the entries, which is the last
+        # corner whose span holds it (as a scan of every corner) when entries rise and exits
+        # do not fall; touching corners overlap by a rounding (~1e-16) and keep that order
+        if np.any(np.diff(entry) <= 0.0) or np.any(np.diff(exit_) < 0.0):
+            raise MotionError("LinearPath: corner zones that overlap (a radius over half a line)")
+        # what speed_limit needs of each line and corner, computed once (the same doubles it
+        # computed per sample before, gathered per sample now)
+        v_tcp, v_ori = np.asarray(self.v_tcp, float), np.asarray(self.v_ori, float)
+        with np.errstate(divide="ignore"):
+            line_limit = np.minimum(v_tcp * ell / lengths, v_ori * ell / angles)
+        sigma = e_in + e_out
+        corner = {
+            "entry": entry,
+            "exit": exit_,
+            "sigma": sigma,
+            "alpha": sigma / e_in,
+            "beta": sigma / e_out,
+            "u1": (self.points[1:-1] - self.points[:-2]) / lengths[:-1][:, None],
+            "u2": (self.points[2:] - self.points[1:-1]) / lengths[1:][:, None],
+            "angle_in": angles[:-1],
+            "length_in": lengths[:-1],
+            "angle_out": angles[1:],
+            "length_out": lengths[1:],
+            "v_tcp": v_tcp[:-1],
+            "dv_tcp": v_tcp[1:] - v_tcp[:-1],
+            "v_ori": v_ori[:-1],
+            "dv_ori": v_ori[1:] - v_ori[:-1],
+        }
+        object.__setattr__(self, "_line_limit", line_limit)
+        object.__setattr__(self, "_corner", corner)
 
     @property
     def length(self) -> float:
@@ -129,13 +172,17 @@ class LinearPath:
         ]
 
     def _locate(self, s: np.ndarray):
-        """Per s: (kind 0 line / 1 corner, index)."""
+        """Per s: (kind 0 line / 1 corner, index): the corner whose open span (entry, exit)
+        holds s, else the line of s."""
         kind = np.zeros(len(s), int)
         idx = np.clip(np.searchsorted(self.s_points, s, side="right") - 1, 0, len(self.ell) - 1)
-        for k, (a, b) in enumerate(self.corner_spans()):
-            m = (s > a) & (s < b)
-            kind[m] = 1
-            idx[m] = k
+        entry = self._corner["entry"]
+        if len(entry):
+            k = np.searchsorted(entry, s, side="left") - 1  # the last entry below s
+            kk = np.maximum(k, 0)
+            inside = (k >= 0) & (s < self._corner["exit"][kk])
+            kind[inside] = 1
+            idx[inside] = kk[inside]
         return kind, idx
 
     def poses(self, s: np.ndarray) -> np.ndarray:
@@ -190,34 +237,37 @@ class LinearPath:
         """Largest ṡ that keeps TCP speed ≤ v_tcp and reorientation ≤ v_ori [units/s].
 
         Inside a corner the limits change smoothly from one line's to the next (the speed
-        change happens in the corner path, as in the controller).
+        change happens in the corner path, as in the controller). The line and corner
+        constants are the construction's (``_line_limit``, ``_corner``), and the powers of u
+        and 1 − u are shared by the slope polynomials and the weight: the doubles of the
+        per-sample formula, at about half its cost.
         """
         s = np.asarray(s, float)
         kind, idx = self._locate(s)
-        with np.errstate(divide="ignore"):
-            line_lim = np.minimum(
-                self.v_tcp * self.ell / self.lengths, self.v_ori * self.ell / self.angles
-            )
-        out = line_lim[idx].astype(float)
+        out = self._line_limit[idx]
         corner = kind == 1
         if np.any(corner):
             k = idx[corner]
-            da, db = self._blend_slopes(s[corner], k)
+            c = self._corner
+            u = (s[corner] - c["entry"][k]) / c["sigma"][k]
+            w = 1 - u
+            pu, pw = _powers(u), _powers(w)
+            sigma = c["sigma"][k]
+            da = (_dh0(u, pu) - c["alpha"][k] * _dh1(u, pu)) / sigma
+            db = (_dh5(u, pw) + c["beta"][k] * _dh4(u, pw)) / sigma
             rr = self.radii[k]
-            pb = self.points[k + 1]
-            u1 = (pb - self.points[k]) / self.lengths[k][:, None]
-            u2 = (self.points[k + 2] - pb) / self.lengths[k + 1][:, None]
             dp = np.linalg.norm(
-                -da[:, None] * rr[:, None] * u1 + db[:, None] * rr[:, None] * u2, axis=1
+                -da[:, None] * rr[:, None] * c["u1"][k] + db[:, None] * rr[:, None] * c["u2"][k],
+                axis=1,
             )
             dth = (
-                np.abs(da) * rr * self.angles[k] / self.lengths[k]
-                + np.abs(db) * rr * self.angles[k + 1] / self.lengths[k + 1]
+                np.abs(da) * rr * c["angle_in"][k] / c["length_in"][k]
+                + np.abs(db) * rr * c["angle_out"][k] / c["length_out"][k]
             )
-            u = (s[corner] - (self.s_points[k + 1] - self.e_in[k])) / (self.e_in[k] + self.e_out[k])
-            wgt = _h5(np.clip(u, 0.0, 1.0))
-            vt = self.v_tcp[k] + (self.v_tcp[k + 1] - self.v_tcp[k]) * wgt
-            vo = self.v_ori[k] + (self.v_ori[k + 1] - self.v_ori[k]) * wgt
+            uc = np.clip(u, 0.0, 1.0)
+            wgt = _h5(uc) if np.any(uc != u) else _h0(w, pw)
+            vt = c["v_tcp"][k] + c["dv_tcp"][k] * wgt
+            vo = c["v_ori"][k] + c["dv_ori"][k] * wgt
             with np.errstate(divide="ignore"):
                 out[corner] = np.minimum(vt / dp, np.where(dth > 0, vo / dth, np.inf))
         return out
