@@ -131,9 +131,10 @@ class LinearPath:
         entry, exit_ = s_points[1:-1] - e_in, s_points[1:-1] + e_out
         # _locate finds a sample's corner by one search over the entries, which is the last
         # corner whose span holds it (as a scan of every corner) when entries rise and exits
-        # do not fall; touching corners overlap by a rounding (~1e-16) and keep that order
+        # do not fall; the planner's radii (at most half of both lines) keep that order, and
+        # so do touching corners, which overlap by a rounding (~1e-16)
         if np.any(np.diff(entry) <= 0.0) or np.any(np.diff(exit_) < 0.0):
-            raise MotionError("LinearPath: corner zones that overlap (a radius over half a line)")
+            raise MotionError("LinearPath: corner zones out of order (a radius beyond its line)")
         # what speed_limit needs of each line and corner, computed once (the same doubles it
         # computed per sample before, gathered per sample now)
         v_tcp, v_ori = np.asarray(self.v_tcp, float), np.asarray(self.v_ori, float)
