@@ -575,6 +575,17 @@ class PathTorque:
         object.__setattr__(self, "_rows", flat[:-1])
         object.__setattr__(self, "_steps", flat[1:] - flat[:-1])
         object.__setattr__(self, "_ds", self.s[1:] - self.s[:-1])
+        # :meth:`ratio_bound`'s constants per interval: inside it |a|, |b| are at most their
+        # larger end value and upper, −lower at least their smaller one (all are linear there)
+        a_top = np.maximum(np.abs(self.a[:-1]), np.abs(self.a[1:]))
+        b_top = np.maximum(np.abs(self.b[:-1]), np.abs(self.b[1:]))
+        room = np.minimum(
+            np.minimum(self.upper[:-1], self.upper[1:]),
+            np.minimum(-self.lower[:-1], -self.lower[1:]),
+        )
+        with np.errstate(divide="ignore", invalid="ignore"):
+            object.__setattr__(self, "_a_share", np.max(a_top / room, axis=1))
+            object.__setattr__(self, "_b_share", np.max(b_top / room, axis=1))
 
     def at(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(a, b, lower, upper) interpolated at ``s``. Each shape (len(s), n_joints)."""
@@ -593,6 +604,29 @@ class PathTorque:
         dyn = a * np.asarray(sdd)[:, None] + b * (np.asarray(sd) ** 2)[:, None]
         # the bound of each sign, then one division (the quotients of dividing by both)
         return float(np.max(dyn / np.where(dyn >= 0.0, upper, lower), initial=0.0))
+
+    def ratio_bound(self, s: np.ndarray, sd: np.ndarray, sdd: np.ndarray) -> np.ndarray:
+        """An upper bound of each sample's largest ratio of :meth:`ratio`, from two numbers
+        per interval: |a·s̈ + b·ṡ²|/bound ≤ (|a|/room)·|s̈| + (|b|/room)·ṡ² per joint, each
+        share at most its largest over the interval's joints (room = min(upper, −lower) at
+        its smaller end). Shape (len(s),); NaN where a bound is degenerate (zero room)."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        i = np.clip(np.searchsorted(self.s, s, side="right") - 1, 0, len(self.s) - 2)
+        with np.errstate(invalid="ignore"):
+            return self._a_share.take(i) * np.abs(sdd) + self._b_share.take(i) * np.square(sd)
+
+    def ratio_above(self, s: np.ndarray, sd: np.ndarray, sdd: np.ndarray, floor: float) -> float:
+        """:meth:`ratio` where it reaches ``floor``, and at most ``ratio`` (so below
+        ``floor``) where it does not: the exact ratio of the samples whose
+        :meth:`ratio_bound` reaches ``floor`` (less 1e-9 of it, for the bound's rounding), so
+        the same double as :meth:`ratio` whenever that is ≥ ``floor``. A check that needs the
+        ratio only where it could exceed ``floor`` (another limit already asks as much)
+        evaluates a few samples instead of all."""
+        s, sd, sdd = (np.atleast_1d(np.asarray(x, dtype=float)) for x in (s, sd, sdd))
+        keep = ~(self.ratio_bound(s, sd, sdd) < floor * (1.0 - 1e-9))  # NaN: kept
+        if not np.any(keep):
+            return 0.0
+        return self.ratio(s[keep], sd[keep], sdd[keep])
 
     def room(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(|a|, |b|, min(upper, −lower)) at ``s``: |a|·|s̈| + |b|·ṡ² ≤ room is sufficient."""

@@ -41,17 +41,23 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, spline, lim: MoveLi
     paths changes by far less than half). The samples go CHECK_BLOCK at a time, each block
     with its two neighbours for the slack: every quantity is per sample, so the numbers are
     those of one block.
+
+    Cost (the check is ~25 % of a grid law's CPU): q′ … q⁗ come from
+    :class:`robots.motion.path_derivatives.PathDerivatives` (one interval search and Horner's
+    rule for all four), and the torque bound, the costliest term per sample, is evaluated
+    exactly only at the samples where a cheap upper bound of it could exceed the other
+    limits' stretch (:meth:`robots.model.dynamic_limits.PathTorque.ratio_above`, ~4 % of
+    Station A's R4 samples): the stretch is the same double as with every sample evaluated.
     """
     t = _check_times(prof.t_nodes)
     sv, sd, sdd, sddd, sdddd = prof.evaluate(t, snap=True)
     if np.min(sd) < -1e-9 or np.any(np.diff(sv) < -1e-12):
         return math.inf
     spacing = _spacing(t)
-    # the TCP limit: one sample at a time, so all samples at once
+    # the TCP limit: per sample, so all samples in one call
     r_p = float(np.max((sd + _slack(spacing, sdd[:, None])[:, 0]) / path.speed_limit(sv)))
     q = PathDerivatives(derivs)
     r_v = r_a = r_j = -math.inf
-    r_t = 0.0
     n = len(t)
     for lo in range(0, n, CHECK_BLOCK):
         hi = min(lo + CHECK_BLOCK, n)
@@ -79,9 +85,15 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, spline, lim: MoveLi
         vel = _slack(gap, qdd)
         vel += np.abs(qd)
         r_v = max(r_v, float(np.max(vel[inner] / lim.max_velocity_rad_s)))
-        if lim.torque is not None:
-            r_t = max(r_t, lim.torque.ratio(sv[lo:hi], sd[lo:hi], sdd[lo:hi]) / TORQUE_CHECK_SHARE)
-    return max(r_v, math.sqrt(max(r_a, 0.0)), float(np.cbrt(r_j)), math.sqrt(r_t), r_p) * (1 + 1e-6)
+    others = max(r_v, math.sqrt(max(r_a, 0.0)), float(np.cbrt(r_j)), r_p)
+    r_t = 0.0
+    if lim.torque is not None:
+        # the torque ratio matters where its root could exceed the other limits' stretch;
+        # the floor is 1e-9 below their square, so that a ratio below it has a root below
+        # them after rounding too
+        floor = others * others * TORQUE_CHECK_SHARE * (1.0 - 1e-9)
+        r_t = lim.torque.ratio_above(sv, sd, sdd, floor) / TORQUE_CHECK_SHARE
+    return max(others, math.sqrt(r_t)) * (1 + 1e-6)
 
 
 def _check_times(t_nodes: np.ndarray) -> np.ndarray:

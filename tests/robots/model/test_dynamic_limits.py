@@ -13,6 +13,7 @@ from robots.model.dynamic_limits import (
     DESIGN_GRID_SEED,
     DESIGN_GRID_SIZE,
     TORQUE_MARGIN,
+    PathTorque,
     torque_bound_at_rest_nm,
     torque_constraint_rows,
     torque_limited_accelerations,
@@ -130,3 +131,61 @@ def test_margin_must_be_a_share(robot_cache):
         torque_limited_accelerations(
             robot.pin_model, robot.drive, robot.limits, robot.balancer, q, torque_margin=1.5
         )
+
+
+def random_path_torque(rng, n: int = 40, dof: int = 6) -> PathTorque:
+    """A path torque bound on a random non-uniform grid: coefficients of both signs, ranges
+    lower < 0 < upper of 1-100 N·m."""
+    s = np.concatenate([[0.0], np.cumsum(rng.uniform(0.001, 0.05, n - 1))])
+    a, b = rng.normal(0.0, 50.0, (2, n, dof))
+    lower, upper = -rng.uniform(1.0, 100.0, (n, dof)), rng.uniform(1.0, 100.0, (n, dof))
+    return PathTorque(s, a, b, lower, upper)
+
+
+def per_sample_ratio(torque: PathTorque, s, sd, sdd) -> np.ndarray:
+    """Each sample's largest (a·s̈ + b·ṡ²)/bound over the joints, interpolating every
+    coefficient column by np.interp (independent of PathTorque.at)."""
+    cols = [
+        np.column_stack([np.interp(s, torque.s, x[:, j]) for j in range(x.shape[1])])
+        for x in (torque.a, torque.b, torque.lower, torque.upper)
+    ]
+    a, b, lower, upper = cols
+    dyn = a * sdd[:, None] + b * (sd**2)[:, None]
+    return np.max(np.where(dyn >= 0.0, dyn / upper, dyn / lower), axis=1)
+
+
+def test_ratio_bound_is_never_below_the_ratio(rng):
+    # On 20 000 random states along the grid and 1 cm beyond both ends (held at the end
+    # values), each sample's bound is at least its exact ratio (1e-12 relative: np.interp's
+    # rounding against at's). Where nothing varies and nothing cancels (one joint, constant
+    # a, b > 0 and room, s̈ ≥ 0) the bound is the ratio itself (1e-15: one rounding apart).
+    for _ in range(5):
+        torque = random_path_torque(rng)
+        s = rng.uniform(-0.01, torque.s[-1] + 0.01, 20_000)
+        sd, sdd = rng.uniform(0.0, 3.0, len(s)), rng.normal(0.0, 20.0, len(s))
+        exact = per_sample_ratio(torque, s, sd, sdd)
+        bound = torque.ratio_bound(s, sd, sdd)
+        assert np.all(bound >= exact * (1 - 1e-12))
+    grid = np.linspace(0.0, 1.0, 11)[:, None]
+    ones = np.ones_like(grid)
+    flat = PathTorque(grid[:, 0], 2.0 * ones, 3.0 * ones, -5.0 * ones, 5.0 * ones)
+    s = rng.uniform(0.0, 1.0, 1000)
+    sd, sdd = rng.uniform(0.0, 3.0, len(s)), rng.uniform(0.0, 20.0, len(s))
+    np.testing.assert_allclose(
+        flat.ratio_bound(s, sd, sdd), per_sample_ratio(flat, s, sd, sdd), rtol=1e-15
+    )
+
+
+def test_ratio_above_is_the_ratio_wherever_it_reaches_the_floor(rng):
+    # ratio_above evaluates only the samples whose bound reaches the floor: at floors at and
+    # below the exact ratio it returns the very double of ratio; above it, a value that is
+    # at most the ratio (so below the floor), as the check that uses it needs.
+    for _ in range(5):
+        torque = random_path_torque(rng)
+        s = rng.uniform(0.0, torque.s[-1], 5000)
+        sd, sdd = rng.uniform(0.0, 3.0, len(s)), rng.normal(0.0, 20.0, len(s))
+        r = torque.ratio(s, sd, sdd)
+        for share in (0.0, 0.5, 0.999, 1.0):
+            assert torque.ratio_above(s, sd, sdd, share * r) == r
+        for share in (1.001, 2.0, np.inf):
+            assert torque.ratio_above(s, sd, sdd, share * r) <= r
