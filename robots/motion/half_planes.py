@@ -57,7 +57,7 @@ def facet_rows(cx, cu, lower, upper, x_box) -> np.ndarray:
     # stays as it is); they are independent, so the vertices are those of clipping all
     active = np.arange(n)
     for _ in range(2 * r + 1):
-        value, size = _values(a[active], b[active], c_finite[active], vx[active], vu[active])
+        value, size = _values(cx[active], cu[active], c_finite[active], vx[active], vu[active])
         worst = np.where(absent[active], -np.inf, value / np.maximum(size, 1e-300))
         k = np.argmax(worst, axis=1)
         rows = np.arange(len(active))
@@ -72,23 +72,32 @@ def facet_rows(cx, cu, lower, upper, x_box) -> np.ndarray:
         vx, vu = (_widened(v, clipped[0].shape[1]) for v in (vx, vu))
         vx[active], vu[active] = (_widened(v, vx.shape[1]) for v in clipped[:2])
         count[active] = clipped[2]
-    value, size = _values(a, b, c_finite, vx, vu)
+    value, size = _values(cx, cu, c_finite, vx, vu)
     slack = (value < -RELATIVE_MARGIN * size) | absent
     implied = slack[:, :r] & slack[:, r:]
     decided = bounded & (count > 0) & converged
     return ~(implied & decided[:, None])
 
 
-def _values(a, b, c, vx, vu):
+def _values(cx, cu, c, vx, vu):
     """Each half-plane's largest a·x + b·u − c over each polygon's vertices (every column of
     a closed polygon is one of them), and a bound of the size of its terms there,
-    |a|·max|x| + |b|·max|u| + |c|. Shapes (n_points, 2R)."""
-    value = (a[:, :, None] * vx[:, None, :] + b[:, :, None] * vu[:, None, :]).max(axis=2) - c
-    size = (
-        np.abs(a) * np.abs(vx).max(axis=1)[:, None]
-        + np.abs(b) * np.abs(vu).max(axis=1)[:, None]
-        + np.abs(c)
+    |a|·max|x| + |b|·max|u| + |c|. Shapes (n_points, 2R): the upper sides (a, b = cx, cu)
+    then the lower ones (a, b = −cx, −cu), whose largest value is minus the upper side's
+    smallest (negation is exact, so these are the doubles of forming both products)."""
+    # vertex by vertex (a polygon has ~5-10 columns: a running maximum over them is ~3x
+    # faster than a reduction along so short an axis, and gives the same doubles)
+    top = cx * vx[:, :1] + cu * vu[:, :1]
+    bottom = top.copy()
+    for j in range(1, vx.shape[1]):
+        p = cx * vx[:, j : j + 1] + cu * vu[:, j : j + 1]
+        np.maximum(top, p, out=top)
+        np.minimum(bottom, p, out=bottom)
+    value = np.concatenate([top, -bottom], axis=1) - c
+    terms = (
+        np.abs(cx) * np.abs(vx).max(axis=1)[:, None] + np.abs(cu) * np.abs(vu).max(axis=1)[:, None]
     )
+    size = np.concatenate([terms, terms], axis=1) + np.abs(c)
     return value, size
 
 
