@@ -65,16 +65,19 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, spline, lim: MoveLi
         inner = slice(lo - a, hi - a)
         v, vv, vvv, v4 = sd[a:b], sdd[a:b], sddd[a:b], sdddd[a:b]
         q1, q2, q3, q4 = q.at(sv[a:b])
+        # the chain rule's sums term by term in place (blocks are below NumPy's size for
+        # eliding temporaries): the doubles of the sums written out
         vsq = v * v
         qd = q1 * v[:, None]
-        qdd = q1 * vv[:, None] + q2 * vsq[:, None]
-        qddd = q1 * vvv[:, None] + q2 * (3.0 * v * vv)[:, None] + q3 * (vsq * v)[:, None]
-        q4t = (
-            q1 * v4[:, None]
-            + q2 * (4.0 * v * vvv + 3.0 * vv * vv)[:, None]
-            + q3 * (6.0 * vsq * vv)[:, None]
-            + q4 * (vsq * vsq)[:, None]
-        )
+        qdd = q1 * vv[:, None]
+        qdd += q2 * vsq[:, None]
+        qddd = q1 * vvv[:, None]
+        qddd += q2 * (3.0 * v * vv)[:, None]
+        qddd += q3 * (vsq * v)[:, None]
+        q4t = q1 * v4[:, None]
+        q4t += q2 * (4.0 * v * vvv + 3.0 * vv * vv)[:, None]
+        q4t += q3 * (6.0 * vsq * vv)[:, None]
+        q4t += q4 * (vsq * vsq)[:, None]
         gap = spacing[a:b]
         j = _slack(gap, q4t)
         j += np.abs(qddd)
@@ -123,4 +126,5 @@ def _slack(spacing: np.ndarray, derivative: np.ndarray) -> np.ndarray:
     near = d.copy()
     np.maximum(near[1:], d[:-1], out=near[1:])
     np.maximum(near[:-1], d[1:], out=near[:-1])
-    return 0.75 * spacing[:, None] * near
+    near *= (0.75 * spacing)[:, None]
+    return near
