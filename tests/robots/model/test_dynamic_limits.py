@@ -157,8 +157,9 @@ def per_sample_ratio(torque: PathTorque, s, sd, sdd) -> np.ndarray:
 def test_ratio_bound_is_never_below_the_ratio(rng):
     # On 20 000 random states along the grid and 1 cm beyond both ends (held at the end
     # values), each sample's bound is at least its exact ratio (1e-12 relative: np.interp's
-    # rounding against at's). Where nothing varies and nothing cancels (one joint, constant
-    # a, b > 0 and room, s̈ ≥ 0) the bound is the ratio itself (1e-15: one rounding apart).
+    # rounding against at's), and the largest of them is PathTorque.ratio. Where nothing
+    # varies and nothing cancels (one joint, constant a, b > 0 and room, s̈ ≥ 0) the bound
+    # is the ratio itself (1e-15: one rounding apart).
     for _ in range(5):
         torque = random_path_torque(rng)
         s = rng.uniform(-0.01, torque.s[-1] + 0.01, 20_000)
@@ -166,6 +167,8 @@ def test_ratio_bound_is_never_below_the_ratio(rng):
         exact = per_sample_ratio(torque, s, sd, sdd)
         bound = torque.ratio_bound(s, sd, sdd)
         assert np.all(bound >= exact * (1 - 1e-12))
+        # and the ratio itself (PathTorque.at's gathers) is the interpolated one
+        assert torque.ratio(s, sd, sdd) == pytest.approx(float(np.max(exact)), rel=1e-12)
     grid = np.linspace(0.0, 1.0, 11)[:, None]
     ones = np.ones_like(grid)
     flat = PathTorque(grid[:, 0], 2.0 * ones, 3.0 * ones, -5.0 * ones, 5.0 * ones)
