@@ -42,7 +42,7 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, spline, lim: MoveLi
     with its two neighbours for the slack: every quantity is per sample, so the numbers are
     those of one block.
 
-    Cost (the check is ~25 % of a grid law's CPU): q′ … q⁗ come from
+    Cost (the check was ~25 % of a grid law's CPU, ~15 % now): q′ … q⁗ come from
     :class:`robots.motion.path_derivatives.PathDerivatives` (one interval search and Horner's
     rule for all four), and the torque bound, the costliest term per sample, is evaluated
     exactly only at the samples where a cheap upper bound of it could exceed the other
