@@ -70,6 +70,8 @@ class EnergyProblem:
         duration_constraint, deadline_capped_rows: the box d̲_j ≤ d_j ≤ d̄_j of the timed
             operations, and its rows whose upper end is t_d (nothing tighter), which also move
             with t_d.
+        minlp: for BONMIN, (discrete mask, options) as the solver was set up with
+            (``stations.optimize.mean.solve_bonmin`` sets it up again to retry); None: IPOPT.
     """
 
     station: Station
@@ -92,6 +94,7 @@ class EnergyProblem:
     start_window_constraint: Any = None
     duration_constraint: Any = None
     deadline_capped_rows: tuple[int, ...] = ()
+    minlp: tuple[list[bool], dict] | None = None
 
     def __str__(self) -> str:
         return (

@@ -82,12 +82,45 @@ def build_mean(
         )
     start = fastest.starts_s if initial_starts_s is None else initial_starts_s
     problem = build_energy_problem(station, deadline, None, dict(start))
+    problem.minlp = (_discrete_mask(problem), bonmin_options(time_limit_s, relative_gap))
     problem.opti.solver(
-        "bonmin",
-        {"discrete": _discrete_mask(problem), "print_time": False},
-        bonmin_options(time_limit_s, relative_gap),
+        "bonmin", {"discrete": problem.minlp[0], "print_time": False}, problem.minlp[1]
     )
     return problem
+
+
+def solve_bonmin(opti, minlp: tuple[list[bool], dict]) -> tuple[object, bool, dict, str]:
+    """``opti.solve()`` of a problem set up for BONMIN with ``minlp`` = (discrete mask,
+    options): (the solution, or the debug view where it failed; solved; the solver's stats;
+    a note, empty unless the retry below ran).
+
+    Where BONMIN fails without a status (an uncaught error inside B-BB, after which CasADi has
+    no stats), it runs once more with ``warm_start`` "none": every node's NLP from the
+    problem's initial point instead of its parent's optimum (measured: a two-UR5 cell's
+    peak-capped MINLP that failed so at node 30 warm solved cold). Failing again, it raises.
+
+    Raises:
+        SolverSetupError: BONMIN failed twice without a status.
+    """
+    failures = []
+    for attempt in (minlp[1], {**minlp[1], "warm_start": "none"}):
+        if failures:
+            opti.solver("bonmin", {"discrete": minlp[0], "print_time": False}, attempt)
+        try:
+            sol, ok = opti.solve(), True
+        except RuntimeError as e:
+            sol, ok = opti.debug, False
+            failure = (str(e).strip().splitlines() or ["?"])[-1]
+        try:
+            stats = opti.stats()
+        except RuntimeError:  # no status: BONMIN itself failed
+            failures.append(failure)
+            continue
+        note = ""
+        if failures:
+            note = f"BONMIN failed without a status ({failures[0]}); solved again cold"
+        return sol, ok, stats, note
+    raise SolverSetupError(f"BONMIN failed without a status, warm and cold: {failures[-1]}")
 
 
 def bonmin_options(time_limit_s: float, relative_gap: float = RELATIVE_GAP) -> dict:
@@ -179,13 +212,7 @@ def solve_mean_problem(
     t0 = time.perf_counter() if t0 is None else t0
     t_solve = time.perf_counter()
     with captured_solver_output() as log:
-        try:
-            sol = problem.opti.solve()
-            ok = True
-        except RuntimeError:
-            sol = problem.opti.debug
-            ok = False
-    stats = problem.opti.stats()
+        sol, ok, stats, note = solve_bonmin(problem.opti, problem.minlp)
     status_text = str(stats.get("return_status", "unknown"))
     station = problem.station
     if not ok and status_text in ("INFEASIBLE", "Infeasible_Problem_Detected"):
@@ -218,6 +245,8 @@ def solve_mean_problem(
             # "limit" promises a feasible schedule; stopped before one was found, it is none
             status = "error"
             message += " and no feasible schedule found before the limit"
+    if note:
+        message += f" ({note})"
     return OptimizationResult(
         method="mean",
         status=status,

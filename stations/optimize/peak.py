@@ -63,7 +63,7 @@ from stations.optimize.energy_problem import (
     restore_feasibility,
 )
 from stations.optimize.makespan import TIME_LIMIT_S as MAKESPAN_TIME_LIMIT_S
-from stations.optimize.mean import TIME_LIMIT_S, bonmin_options, solve_mean
+from stations.optimize.mean import TIME_LIMIT_S, bonmin_options, solve_bonmin, solve_mean
 from stations.optimize.result import OptimizationResult
 from stations.optimize.solver_output import captured_solver_output
 from stations.optimize.timing import IPOPT_OPTIONS
@@ -361,12 +361,10 @@ def build_peak(
         )
         if len(mask) != opti.nx:
             raise StationsError(f"peak: discrete mask of {len(mask)} for {opti.nx} variables")
-        opti.solver(
-            "bonmin",
-            {"discrete": mask, "print_time": False},
-            bonmin_options(time_limit_s),
-        )
+        energy.minlp = (mask, bonmin_options(time_limit_s))
+        opti.solver("bonmin", {"discrete": mask, "print_time": False}, energy.minlp[1])
     else:
+        energy.minlp = None
         opti.solver(
             "ipopt",
             {"print_time": False},
@@ -474,13 +472,17 @@ def solve_peak_problem(problem: PeakProblem, t0: float | None = None) -> Optimiz
     t0 = time.perf_counter() if t0 is None else t0
     energy, station = problem.energy, problem.energy.station
     opti = energy.opti
+    note = ""
     with captured_solver_output() as log:
-        try:
-            sol = opti.solve()
-            ok = True
-        except RuntimeError:
-            sol, ok = opti.debug, False
-    status_text = str(opti.stats().get("return_status", "unknown"))
+        if energy.minlp is not None:
+            sol, ok, stats, note = solve_bonmin(opti, energy.minlp)
+        else:
+            try:
+                sol, ok = opti.solve(), True
+            except RuntimeError:
+                sol, ok = opti.debug, False
+            stats = opti.stats()
+    status_text = str(stats.get("return_status", "unknown"))
     if not ok and ("nfeasible" in status_text.lower() or status_text == "INFEASIBLE"):
         raise InfeasibleError(
             f"peak: the solver reports the capped problem infeasible ({status_text})"
@@ -516,6 +518,7 @@ def solve_peak_problem(problem: PeakProblem, t0: float | None = None) -> Optimiz
             f"{status_text}; peak structure {problem.structure} ({len(problem.pairs)} overlap "
             f"pairs, {len(arcs)} separations), objective {problem.objective}"
             + (f"; modelled peak {peak:.9g} W above the cap {problem.cap_w:.9g} W" if over else "")
+            + (f" ({note})" if note else "")
         ),
         objective=objective,
         objective_unit=unit,
