@@ -87,6 +87,15 @@ NODE_SHARE = 0.97
 PASSES = 6
 GROWTH = 0.3
 DECAY = 0.5
+#: Lazy jerk rows (:meth:`_GridLP.solve`): a pass's LP holds a jerk row from the start if
+#: the last solution uses this share of its new bound [1] (choice: measured), and a row
+#: the optimum breaks by more than this share of its bound is added [1] (choice: far below
+#: the laws' precision, above the rows' round-off).
+LAZY_SHARE = 0.2
+LAZY_TOL = 1e-9
+#: HiGHS's basis statuses, by the codes the LP keeps them as (int8)
+_STATUS = np.array(list(highspy.HighsBasisStatus.__members__.values())[:4], dtype=object)
+_LOWER, _BASIC, _UPPER, _ZERO = (int(v) for v in _STATUS)
 #: Tangents of the retry's outer approximation of the time at a node (:meth:`_GridLP.
 #: _add_outer_time`) and the ratio between their speeds [1] (choice: with ratio √2 the
 #: tangents under-estimate x^(−1/2) between two of them by at most 4.4 %; 11 of them reach
@@ -292,29 +301,48 @@ class _GridLP:
         self.col_upper = np.r_[x_top, np.full(nx, highspy.kHighsInf)]
         self.row_lower = np.maximum(np.concatenate(lo), -highspy.kHighsInf)
         self.row_upper = np.minimum(np.concatenate(hi), highspy.kHighsInf)
-        self.matrix = (a.indptr.astype(np.int32), a.indices.astype(np.int32), a.data)
-        self.basis = None  # the basis the next pass starts from (None: HiGHS's slack basis)
         self.highs = h
+        # the matrix by rows: a pass passes HiGHS the rows it holds (lazy rows, :meth:`solve`):
+        # every equality row, and those of the inequality rows (speed caps, node and jerk rows)
+        # that its optimum needs
+        a = a.tocsr()
+        a.sort_indices()
+        self.indptr, self.indices, self.values = a.indptr, a.indices.astype(np.int32), a.data
+        equality = self.row_lower == self.row_upper
+        self.fixed_rows = np.flatnonzero(equality)
+        self.lazy_rows = np.flatnonzero(~equality)
+        self.lazy_matrix = a[self.lazy_rows]
+        # the basis the next pass starts from, as statuses of every column and row (a row that
+        # the last pass's LP did not hold is basic), and that LP's solution (None: none yet)
+        self.col_status = self.row_status = self.z = None
+        self.alien = False
+        self.iterations = 0  # the simplex iterations of the last solve, all its rounds
         if second_order:  # the jerk LP is passed by each pass (solve), this one once here
-            self._pass_model()
+            self._pass_model(np.arange(count))
 
-    def _pass_model(self) -> None:
-        """The whole LP to HiGHS, through passModel's array form (one copy of each buffer; a
-        HighsLp's fields took a list per field, 0.55 ms more per LP); every column continuous."""
-        n_col, n_row = len(self.col_cost), len(self.row_lower)
+    def _pass_model(self, rows: np.ndarray) -> None:
+        """The LP with the given rows (all the columns) to HiGHS, through passModel's array
+        form by rows (one copy of each buffer); every column continuous."""
+        n_col, n_row = len(self.col_cost), len(rows)
+        start, count = self.indptr[rows], np.diff(self.indptr)[rows]
+        indptr = np.zeros(n_row + 1, np.int32)
+        np.cumsum(count, out=indptr[1:])
+        nz = np.repeat(start - indptr[:-1], count) + np.arange(indptr[-1])
         status = self.highs.passModel(
             n_col,
             n_row,
-            len(self.matrix[2]),
-            int(highspy.MatrixFormat.kColwise),
+            len(nz),
+            int(highspy.MatrixFormat.kRowwise),
             int(highspy.ObjSense.kMinimize),
             0.0,
             self.col_cost,
             self.col_lower,
             self.col_upper,
-            self.row_lower,
-            self.row_upper,
-            *self.matrix,
+            self.row_lower[rows],
+            self.row_upper[rows],
+            indptr,
+            self.indices[nz],
+            self.values[nz],
             np.zeros(n_col, np.int32),
         )
         if status == highspy.HighsStatus.kError:  # a warning (say, bounds that cross) solves
@@ -326,60 +354,117 @@ class _GridLP:
         node rows in the same order), the equality rows nonbasic, the speed cap and jerk rows
         basic (slack). This LP has two more equality rows than ``second``, so the count of basic
         variables is short (by two, or more where one of ``second``'s equality rows was basic):
-        HiGHS takes the basis as alien and completes it with slacks."""
-        b2 = second.highs.getBasis()
-        basic, lower = highspy.HighsBasisStatus.kBasic, highspy.HighsBasisStatus.kLower
-        n_slack = len(self.row_lower) - self.node_row0 - self.n_node_rows
-        node = list(b2.row_status)[second.node_row0 : second.node_row0 + second.n_node_rows]
-        basis = highspy.HighsBasis()
-        basis.col_status = list(b2.col_status)
-        basis.row_status = [lower] * self.n_equalities + [basic] * self.n_caps + node
-        basis.row_status += [basic] * n_slack
-        basis.alien = True
-        self.basis = basis
+        HiGHS takes the basis as alien and completes it with slacks. The first pass's jerk
+        rows are chosen on ``second``'s solution."""
+        _, cols, rows = second._optimum(np.arange(len(second.row_lower)))
+        self.row_status = np.full(len(self.row_lower), _BASIC, np.int8)
+        self.row_status[: self.n_equalities] = _LOWER
+        node = slice(second.node_row0, second.node_row0 + second.n_node_rows)
+        self.row_status[self.node_row0 : self.node_row0 + self.n_node_rows] = rows[node]
+        self.col_status = cols
+        self.alien = True
+
+    def _optimum(self, rows: np.ndarray):
+        """HiGHS's optimum: the first 2·nx column values, and the statuses (int8, in
+        :data:`_STATUS`'s order) of its basis for the LP's columns and for ``rows``, the rows
+        it holds from the first (basic: those HiGHS lists as basic; the others at the bound
+        their value sits on, zero for a free column). Read this way, not as HighsBasis's
+        lists of enums (0.25 µs per entry)."""
+        h = self.highs
+        sol = h.getSolution()
+        basic = np.asarray(h.getBasicVariables()[1])
+        z = np.asarray(sol.col_value)
+        status = []
+        for value, lower, upper, index in (
+            (z, self.col_lower, self.col_upper, basic[basic >= 0]),
+            (np.asarray(sol.row_value), self.row_lower[rows], self.row_upper[rows], -1 - basic),
+        ):
+            n = len(lower)
+            value = value[:n]
+            s = np.where(np.abs(value - upper) < np.abs(value - lower), _UPPER, _LOWER)
+            s[np.isinf(lower) & np.isinf(upper)] = _ZERO
+            s = s.astype(np.int8)
+            s[index[(index >= 0) & (index < n)]] = _BASIC
+            status.append(s)
+        return z[: 2 * self.nx], *status
 
     def solve(self, sigma: np.ndarray | None, outer: bool = False):
         """(x, u) of the pass with upper speed bounds σ at the nodes (None: the second-order
         pass, no jerk rows), or None if HiGHS finds no optimum. ``outer``: the objective is
         the time itself, through :meth:`_add_outer_time` (the retry of :func:`grid_law`)."""
         h, nx = self.highs, self.nx
-        if sigma is not None:
-            # objective: the time Σ Δ/ṡ to first order about ṡ = σ, i.e. maximise Σ Δ·x/σ³
-            # (the second-order pass maximises Σ Δ·x); the outer retry's is on its own columns
-            cost = -self.weight / np.maximum(sigma, 1e-3 * float(np.max(sigma))) ** 3
-            self.col_cost[:nx] = 0.0 if outer else cost
-            x_upper = np.minimum(self.x_top, sigma * sigma)
-            self.col_upper[:nx] = x_upper
-            sg = sigma[self.sigma_at]
-            with np.errstate(divide="ignore"):
-                bound = np.where(sg > 0.0, self.jerk_limit / np.where(sg > 0, sg, 1.0), np.inf)
-            bound = np.minimum(bound, highspy.kHighsInf)
-            self.row_lower[self.jerk_rows] = -bound
-            self.row_upper[self.jerk_rows] = bound
-            # the whole LP again, and the last basis: SciPy's bindings change one row's bounds
-            # per call, ~1500 calls (~2 ms) a pass on Station A's R4, where passing the LP and
-            # the basis costs ~0.2 ms and HiGHS's fresh factorisation of it ~0.5 ms (grid_law
-            # ~14 % less CPU); the same LP from the same basis
-            self._pass_model()
-            if self.basis is not None:
-                h.setBasis(self.basis)
-        if outer:
-            self._add_outer_time(np.sqrt(x_upper))
-        h.run()
-        basis = h.getBasis()
-        if sigma is not None and basis.valid:  # (a pass whose bounds cross ends without one)
-            if outer:  # the next pass's LP lacks the retry's columns and rows
-                basis.col_status = basis.col_status[: len(self.col_cost)]
-                basis.row_status = basis.row_status[: len(self.row_lower)]
-                basis.alien = True
-            self.basis = basis
-        ok = h.getModelStatus() == highspy.HighsModelStatus.kOptimal
-        z = np.asarray(h.getSolution().col_value) if ok else None
-        if z is None:
+        if sigma is None:
+            h.run()
+            self.iterations = h.getInfo().simplex_iteration_count
+            return self._solution()
+        # objective: the time Σ Δ/ṡ to first order about ṡ = σ, i.e. maximise Σ Δ·x/σ³
+        # (the second-order pass maximises Σ Δ·x); the outer retry's is on its own columns
+        cost = -self.weight / np.maximum(sigma, 1e-3 * float(np.max(sigma))) ** 3
+        self.col_cost[:nx] = 0.0 if outer else cost
+        x_upper = np.minimum(self.x_top, sigma * sigma)
+        self.col_upper[:nx] = x_upper
+        sg = sigma[self.sigma_at]
+        with np.errstate(divide="ignore"):
+            bound = np.where(sg > 0.0, self.jerk_limit / np.where(sg > 0, sg, 1.0), np.inf)
+        bound = np.minimum(bound, highspy.kHighsInf)
+        self.row_lower[self.jerk_rows] = -bound
+        self.row_upper[self.jerk_rows] = bound
+        # lazy rows: the LP holds the inequality rows near a bound on the last solution and
+        # those the last basis holds at a bound; while its optimum breaks a row it does not
+        # hold, that row (and those near a bound) join and the LP is solved again from its
+        # basis; an optimum that breaks none is the whole LP's optimum
+        lower, upper = self.row_lower[self.lazy_rows], self.row_upper[self.lazy_rows]
+        held = np.ones(len(lower), bool)
+        if self.z is not None:
+            held = self._near(self.lazy_matrix @ self.z, lower, upper)
+        if self.row_status is not None:
+            held |= self.row_status[self.lazy_rows] != _BASIC
+        self.iterations = 0
+        while True:
+            rows = np.sort(np.concatenate([self.fixed_rows, self.lazy_rows[held]]))
+            # the LP and the last basis (passModel: SciPy's bindings change one row's bounds
+            # per call, ~1500 calls (~2 ms) a pass on Station A's R4; after addRows, HiGHS's
+            # next run took longer than a fresh one from the basis)
+            self._pass_model(rows)
+            if self.row_status is not None:
+                basis = highspy.HighsBasis()
+                basis.col_status = _STATUS[self.col_status].tolist()
+                basis.row_status = _STATUS[self.row_status[rows]].tolist()
+                basis.alien = self.alien
+                h.setBasis(basis)
+            if outer:
+                self._add_outer_time(np.sqrt(x_upper))
+            h.run()
+            self.iterations += h.getInfo().simplex_iteration_count
+            if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+                return None  # (bounds that cross end a pass without a basis)
+            self.z, self.col_status, status = self._optimum(rows)
+            self.row_status = np.full(len(self.row_lower), _BASIC, np.int8)
+            self.row_status[rows] = status
+            self.alien = outer  # the next LP lacks the retry's columns and rows
+            act = self.lazy_matrix @ self.z
+            tol = LAZY_TOL * np.maximum(np.abs(np.where(act > 0, upper, lower)), 1.0)
+            broken = ~held & ((act > upper + tol) | (act < lower - tol))
+            if not broken.any():
+                return np.maximum(self.z[:nx], 0.0), self.z[nx:]
+            held |= broken | self._near(act, lower, upper)
+
+    @staticmethod
+    def _near(act, lower, upper):
+        """The rows whose activity ``act`` has come within LAZY_SHARE of a bound (lower < 0 <
+        upper: within (1 − LAZY_SHARE)·|bound| of it)."""
+        with np.errstate(invalid="ignore"):
+            return (act >= LAZY_SHARE * upper) | (act <= LAZY_SHARE * lower)
+
+    def _solution(self):
+        """(x ≥ 0, u) of HiGHS's optimum, or None."""
+        h, nx = self.highs, self.nx
+        if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
             return None
+        z = np.asarray(h.getSolution().col_value)
         return np.maximum(z[:nx], 0.0), z[nx : 2 * nx]
 
-    def _add_outer_time(self, x_root: np.ndarray) -> None:
+    def _add_outer_time(self, x_root: np.ndarray) -> int:
         """Columns and rows that make the objective an outer approximation of the time
         Σ w_i/√x_i (w_i the node weights of the first-order objective): at each node with
         √x_i's upper bound b_i > 0, a column t_i ≥ 0 and the tangents of the convex x^(−1/2)
@@ -420,6 +505,7 @@ class _GridLP:
             index.astype(np.int32).ravel(),
             value.ravel(),
         )
+        return m * k
 
 
 def grid_law(
@@ -487,7 +573,7 @@ def grid_law(
         x_cap[0] = x_top[0]
     sigma0 = np.sqrt(x_cap)
     sigma = np.sqrt(np.minimum(filled, x_cap))
-    if lp.basis is None:  # a cached LP starts from its last call's basis
+    if lp.row_status is None:  # a cached LP starts from its last call's basis
         lp.start_from(lp2)
     for outer in (False, True):
         # the retry (outer): no pass gave a law that passes the check, because every one
