@@ -93,6 +93,7 @@ DECAY = 0.5
 #: the laws' precision, above the rows' round-off).
 LAZY_SHARE = 0.2
 LAZY_TOL = 1e-9
+LAZY_REACH = 2
 #: HiGHS's basis statuses, by the codes the LP keeps them as (int8)
 _STATUS = np.array(list(highspy.HighsBasisStatus.__members__.values())[:4], dtype=object)
 _LOWER, _BASIC, _UPPER, _ZERO = (int(v) for v in _STATUS)
@@ -312,6 +313,9 @@ class _GridLP:
         self.fixed_rows = np.flatnonzero(equality)
         self.lazy_rows = np.flatnonzero(~equality)
         self.lazy_matrix = a[self.lazy_rows]
+        self.dof = dof
+        self.jerk_pos = np.searchsorted(self.lazy_rows, self.jerk_rows)
+        self.jerk_joint = np.arange(len(self.jerk_rows)) % dof
         # the basis the next pass starts from, as statuses of every column and row (a row that
         # the last pass's LP did not hold is basic), and that LP's solution (None: none yet)
         self.col_status = self.row_status = self.z = None
@@ -354,39 +358,35 @@ class _GridLP:
         node rows in the same order), the equality rows nonbasic, the speed cap and jerk rows
         basic (slack). This LP has two more equality rows than ``second``, so the count of basic
         variables is short (by two, or more where one of ``second``'s equality rows was basic):
-        HiGHS takes the basis as alien and completes it with slacks. The first pass's jerk
-        rows are chosen on ``second``'s solution."""
-        _, cols, rows = second._optimum(np.arange(len(second.row_lower)))
+        HiGHS takes the basis as alien and completes it with slacks."""
+        b2 = second.highs.getBasis()
+        node = b2.row_status[second.node_row0 : second.node_row0 + second.n_node_rows]
         self.row_status = np.full(len(self.row_lower), _BASIC, np.int8)
         self.row_status[: self.n_equalities] = _LOWER
-        node = slice(second.node_row0, second.node_row0 + second.n_node_rows)
-        self.row_status[self.node_row0 : self.node_row0 + self.n_node_rows] = rows[node]
-        self.col_status = cols
+        self.row_status[self.node_row0 : self.node_row0 + self.n_node_rows] = [int(v) for v in node]
+        self.col_status = np.array([int(v) for v in b2.col_status], np.int8)
         self.alien = True
 
-    def _optimum(self, rows: np.ndarray):
-        """HiGHS's optimum: the first 2·nx column values, and the statuses (int8, in
-        :data:`_STATUS`'s order) of its basis for the LP's columns and for ``rows``, the rows
-        it holds from the first (basic: those HiGHS lists as basic; the others at the bound
-        their value sits on, zero for a free column). Read this way, not as HighsBasis's
-        lists of enums (0.25 µs per entry)."""
-        h = self.highs
-        sol = h.getSolution()
-        basic = np.asarray(h.getBasicVariables()[1])
-        z = np.asarray(sol.col_value)
-        status = []
-        for value, lower, upper, index in (
-            (z, self.col_lower, self.col_upper, basic[basic >= 0]),
-            (np.asarray(sol.row_value), self.row_lower[rows], self.row_upper[rows], -1 - basic),
-        ):
-            n = len(lower)
-            value = value[:n]
-            s = np.where(np.abs(value - upper) < np.abs(value - lower), _UPPER, _LOWER)
-            s[np.isinf(lower) & np.isinf(upper)] = _ZERO
-            s = s.astype(np.int8)
-            s[index[(index >= 0) & (index < n)]] = _BASIC
-            status.append(s)
-        return z[: 2 * self.nx], *status
+    def _keep_basis(self, rows, basic, act) -> None:
+        """Keep HiGHS's optimal basis as statuses (int8, in :data:`_STATUS`'s order) of every
+        column and row, from its basic variables (``basic``: getBasicVariables' indices, a
+        row r of those HiGHS holds, ``rows``, as −1 − r) and the values: a nonbasic variable
+        sits on a bound (a free column at zero), and a row HiGHS does not hold is basic
+        (``act``: the lazy rows' activities). Read this way, not as HighsBasis's lists of
+        enums (0.25 µs per entry, ~0.4 ms a pass)."""
+        nx, n_col = self.nx, len(self.col_cost)
+        col = np.full(n_col, _ZERO, np.int8)  # u: free
+        col[:nx] = np.where(self.z[:nx] > 0.5 * self.col_upper[:nx], _UPPER, _LOWER)
+        index = basic[(basic >= 0) & (basic < n_col)]
+        col[index] = _BASIC
+        lower, upper = self.row_lower[self.lazy_rows], self.row_upper[self.lazy_rows]
+        side = np.full(len(self.row_lower), _LOWER, np.int8)  # the equality rows: fixed
+        side[self.lazy_rows] = np.where(np.abs(act - upper) <= np.abs(act - lower), _UPPER, _LOWER)
+        row = np.full(len(self.row_lower), _BASIC, np.int8)
+        row[rows] = side[rows]
+        index = -1 - basic[basic < 0]
+        row[rows[index[index < len(rows)]]] = _BASIC  # (the outer retry's rows come last)
+        self.col_status, self.row_status = col, row
 
     def solve(self, sigma: np.ndarray | None, outer: bool = False):
         """(x, u) of the pass with upper speed bounds σ at the nodes (None: the second-order
@@ -438,23 +438,31 @@ class _GridLP:
             self.iterations += h.getInfo().simplex_iteration_count
             if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
                 return None  # (bounds that cross end a pass without a basis)
-            self.z, self.col_status, status = self._optimum(rows)
-            self.row_status = np.full(len(self.row_lower), _BASIC, np.int8)
-            self.row_status[rows] = status
-            self.alien = outer  # the next LP lacks the retry's columns and rows
+            self.z = np.asarray(h.getSolution().col_value)[: 2 * nx]
             act = self.lazy_matrix @ self.z
+            self._keep_basis(rows, np.asarray(h.getBasicVariables()[1]), act)
+            self.alien = outer  # the next LP lacks the retry's columns and rows
             tol = LAZY_TOL * np.maximum(np.abs(np.where(act > 0, upper, lower)), 1.0)
             broken = ~held & ((act > upper + tol) | (act < lower - tol))
             if not broken.any():
                 return np.maximum(self.z[:nx], 0.0), self.z[nx:]
             held |= broken | self._near(act, lower, upper)
 
-    @staticmethod
-    def _near(act, lower, upper):
-        """The rows whose activity ``act`` has come within LAZY_SHARE of a bound (lower < 0 <
-        upper: within (1 − LAZY_SHARE)·|bound| of it)."""
+    def _near(self, act, lower, upper):
+        """The lazy rows whose activity ``act`` has come within LAZY_SHARE of a bound (lower <
+        0 < upper: within (1 − LAZY_SHARE)·|bound| of it), and the jerk rows of the same
+        joint within LAZY_REACH nodes of a jerk row that has."""
         with np.errstate(invalid="ignore"):
-            return (act >= LAZY_SHARE * upper) | (act <= LAZY_SHARE * lower)
+            near = (act >= LAZY_SHARE * upper) | (act <= LAZY_SHARE * lower)
+        at = near[self.jerk_pos]
+        grid = np.zeros((self.nx, self.dof), bool)
+        grid[self.sigma_at[at], self.jerk_joint[at]] = True
+        reach = grid.copy()
+        for d in range(1, LAZY_REACH + 1):
+            reach[d:] |= grid[:-d]
+            reach[:-d] |= grid[d:]
+        near[self.jerk_pos] |= reach[self.sigma_at, self.jerk_joint]
+        return near
 
     def _solution(self):
         """(x ≥ 0, u) of HiGHS's optimum, or None."""
