@@ -30,6 +30,11 @@ not from HiGHS's slack basis: ~230 dual simplex iterations instead of ~820 on St
 The jerk passes price by Devex: from a basis other than the slack one, dual steepest edge first
 computes its exact weights, which cost more than its better steps save here. Later passes start
 from the last pass's basis; the law stays a function of grid_law's inputs (and ``cache``).
+HiGHS gets the jerk LP with each row scaled by the power of 2 that puts its largest coefficient
+in [1, 2) (exact in floating point) and its own scaling off: its equilibration of rows and
+columns took 495 dual simplex iterations a law on the 40 replayed R4 laws, these rows 420, and
+it was recomputed by every pass (grid_law ~9 % less CPU). Without any scaling the passes stalled
+(laws up to 34 % slower).
 
 Where no pass gives a law that passes the check (each stopped inside the path: a zero x
 costs a finite loss w·x/σ³ in the first-order objective, while the true time Δ/√x is
@@ -87,16 +92,6 @@ NODE_SHARE = 0.97
 PASSES = 6
 GROWTH = 0.3
 DECAY = 0.5
-#: Lazy jerk rows (:meth:`_GridLP.solve`): a pass's LP holds a jerk row from the start if
-#: the last solution uses this share of its new bound [1] (choice: measured), and a row
-#: the optimum breaks by more than this share of its bound is added [1] (choice: far below
-#: the laws' precision, above the rows' round-off).
-LAZY_SHARE = 0.2
-LAZY_TOL = 1e-9
-LAZY_REACH = 2
-#: HiGHS's basis statuses, by the codes the LP keeps them as (int8)
-_STATUS = np.array(list(highspy.HighsBasisStatus.__members__.values())[:4], dtype=object)
-_LOWER, _BASIC, _UPPER, _ZERO = (int(v) for v in _STATUS)
 #: Tangents of the retry's outer approximation of the time at a node (:meth:`_GridLP.
 #: _add_outer_time`) and the ratio between their speeds [1] (choice: with ratio √2 the
 #: tangents under-estimate x^(−1/2) between two of them by at most 4.4 %; 11 of them reach
@@ -302,51 +297,35 @@ class _GridLP:
         self.col_upper = np.r_[x_top, np.full(nx, highspy.kHighsInf)]
         self.row_lower = np.maximum(np.concatenate(lo), -highspy.kHighsInf)
         self.row_upper = np.minimum(np.concatenate(hi), highspy.kHighsInf)
+        # HiGHS solves the jerk LP with each row scaled by the power of 2 that puts its
+        # largest coefficient in [1, 2), and without scaling of its own (module docstring)
+        self.row_scale = np.ones(count) if second_order else _row_scale(a.tocsr())
+        if not second_order:
+            h.setOptionValue("simplex_scale_strategy", 0)
+        data = a.data * self.row_scale[a.indices]
+        self.matrix = (a.indptr.astype(np.int32), a.indices.astype(np.int32), data)
+        self.basis = None  # the basis the next pass starts from (None: HiGHS's slack basis)
         self.highs = h
-        # the matrix by rows: a pass passes HiGHS the rows it holds (lazy rows, :meth:`solve`):
-        # every equality row, and those of the inequality rows (speed caps, node and jerk rows)
-        # that its optimum needs
-        a = a.tocsr()
-        a.sort_indices()
-        self.indptr, self.indices, self.values = a.indptr, a.indices.astype(np.int32), a.data
-        equality = self.row_lower == self.row_upper
-        self.fixed_rows = np.flatnonzero(equality)
-        self.lazy_rows = np.flatnonzero(~equality)
-        self.lazy_matrix = a[self.lazy_rows]
-        self.dof = dof
-        self.jerk_pos = np.searchsorted(self.lazy_rows, self.jerk_rows)
-        self.jerk_joint = np.arange(len(self.jerk_rows)) % dof
-        # the basis the next pass starts from, as statuses of every column and row (a row that
-        # the last pass's LP did not hold is basic), and that LP's solution (None: none yet)
-        self.col_status = self.row_status = self.z = None
-        self.alien = False
-        self.iterations = 0  # the simplex iterations of the last solve, all its rounds
         if second_order:  # the jerk LP is passed by each pass (solve), this one once here
-            self._pass_model(np.arange(count))
+            self._pass_model()
 
-    def _pass_model(self, rows: np.ndarray) -> None:
-        """The LP with the given rows (all the columns) to HiGHS, through passModel's array
-        form by rows (one copy of each buffer); every column continuous."""
-        n_col, n_row = len(self.col_cost), len(rows)
-        start, count = self.indptr[rows], np.diff(self.indptr)[rows]
-        indptr = np.zeros(n_row + 1, np.int32)
-        np.cumsum(count, out=indptr[1:])
-        nz = np.repeat(start - indptr[:-1], count) + np.arange(indptr[-1])
+    def _pass_model(self) -> None:
+        """The whole LP to HiGHS, through passModel's array form (one copy of each buffer; a
+        HighsLp's fields took a list per field, 0.55 ms more per LP); every column continuous."""
+        n_col, n_row = len(self.col_cost), len(self.row_lower)
         status = self.highs.passModel(
             n_col,
             n_row,
-            len(nz),
-            int(highspy.MatrixFormat.kRowwise),
+            len(self.matrix[2]),
+            int(highspy.MatrixFormat.kColwise),
             int(highspy.ObjSense.kMinimize),
             0.0,
             self.col_cost,
             self.col_lower,
             self.col_upper,
-            self.row_lower[rows],
-            self.row_upper[rows],
-            indptr,
-            self.indices[nz],
-            self.values[nz],
+            self.row_lower * self.row_scale,
+            self.row_upper * self.row_scale,
+            *self.matrix,
             np.zeros(n_col, np.int32),
         )
         if status == highspy.HighsStatus.kError:  # a warning (say, bounds that cross) solves
@@ -360,119 +339,58 @@ class _GridLP:
         variables is short (by two, or more where one of ``second``'s equality rows was basic):
         HiGHS takes the basis as alien and completes it with slacks."""
         b2 = second.highs.getBasis()
-        node = b2.row_status[second.node_row0 : second.node_row0 + second.n_node_rows]
-        self.row_status = np.full(len(self.row_lower), _BASIC, np.int8)
-        self.row_status[: self.n_equalities] = _LOWER
-        self.row_status[self.node_row0 : self.node_row0 + self.n_node_rows] = [int(v) for v in node]
-        self.col_status = np.array([int(v) for v in b2.col_status], np.int8)
-        self.alien = True
-
-    def _keep_basis(self, rows, basic, act) -> None:
-        """Keep HiGHS's optimal basis as statuses (int8, in :data:`_STATUS`'s order) of every
-        column and row, from its basic variables (``basic``: getBasicVariables' indices, a
-        row r of those HiGHS holds, ``rows``, as −1 − r) and the values: a nonbasic variable
-        sits on a bound (a free column at zero), and a row HiGHS does not hold is basic
-        (``act``: the lazy rows' activities). Read this way, not as HighsBasis's lists of
-        enums (0.25 µs per entry, ~0.4 ms a pass)."""
-        nx, n_col = self.nx, len(self.col_cost)
-        col = np.full(n_col, _ZERO, np.int8)  # u: free
-        col[:nx] = np.where(self.z[:nx] > 0.5 * self.col_upper[:nx], _UPPER, _LOWER)
-        index = basic[(basic >= 0) & (basic < n_col)]
-        col[index] = _BASIC
-        lower, upper = self.row_lower[self.lazy_rows], self.row_upper[self.lazy_rows]
-        side = np.full(len(self.row_lower), _LOWER, np.int8)  # the equality rows: fixed
-        side[self.lazy_rows] = np.where(np.abs(act - upper) <= np.abs(act - lower), _UPPER, _LOWER)
-        row = np.full(len(self.row_lower), _BASIC, np.int8)
-        row[rows] = side[rows]
-        index = -1 - basic[basic < 0]
-        row[rows[index[index < len(rows)]]] = _BASIC  # (the outer retry's rows come last)
-        self.col_status, self.row_status = col, row
+        basic, lower = highspy.HighsBasisStatus.kBasic, highspy.HighsBasisStatus.kLower
+        n_slack = len(self.row_lower) - self.node_row0 - self.n_node_rows
+        node = list(b2.row_status)[second.node_row0 : second.node_row0 + second.n_node_rows]
+        basis = highspy.HighsBasis()
+        basis.col_status = list(b2.col_status)
+        basis.row_status = [lower] * self.n_equalities + [basic] * self.n_caps + node
+        basis.row_status += [basic] * n_slack
+        basis.alien = True
+        self.basis = basis
 
     def solve(self, sigma: np.ndarray | None, outer: bool = False):
         """(x, u) of the pass with upper speed bounds σ at the nodes (None: the second-order
         pass, no jerk rows), or None if HiGHS finds no optimum. ``outer``: the objective is
         the time itself, through :meth:`_add_outer_time` (the retry of :func:`grid_law`)."""
         h, nx = self.highs, self.nx
-        if sigma is None:
-            h.run()
-            self.iterations = h.getInfo().simplex_iteration_count
-            return self._solution()
-        # objective: the time Σ Δ/ṡ to first order about ṡ = σ, i.e. maximise Σ Δ·x/σ³
-        # (the second-order pass maximises Σ Δ·x); the outer retry's is on its own columns
-        cost = -self.weight / np.maximum(sigma, 1e-3 * float(np.max(sigma))) ** 3
-        self.col_cost[:nx] = 0.0 if outer else cost
-        x_upper = np.minimum(self.x_top, sigma * sigma)
-        self.col_upper[:nx] = x_upper
-        sg = sigma[self.sigma_at]
-        with np.errstate(divide="ignore"):
-            bound = np.where(sg > 0.0, self.jerk_limit / np.where(sg > 0, sg, 1.0), np.inf)
-        bound = np.minimum(bound, highspy.kHighsInf)
-        self.row_lower[self.jerk_rows] = -bound
-        self.row_upper[self.jerk_rows] = bound
-        # lazy rows: the LP holds the inequality rows near a bound on the last solution and
-        # those the last basis holds at a bound; while its optimum breaks a row it does not
-        # hold, that row (and those near a bound) join and the LP is solved again from its
-        # basis; an optimum that breaks none is the whole LP's optimum
-        lower, upper = self.row_lower[self.lazy_rows], self.row_upper[self.lazy_rows]
-        held = np.ones(len(lower), bool)
-        if self.z is not None:
-            held = self._near(self.lazy_matrix @ self.z, lower, upper)
-        if self.row_status is not None:
-            held |= self.row_status[self.lazy_rows] != _BASIC
-        self.iterations = 0
-        while True:
-            rows = np.sort(np.concatenate([self.fixed_rows, self.lazy_rows[held]]))
-            # the LP and the last basis (passModel: SciPy's bindings change one row's bounds
-            # per call, ~1500 calls (~2 ms) a pass on Station A's R4; after addRows, HiGHS's
-            # next run took longer than a fresh one from the basis)
-            self._pass_model(rows)
-            if self.row_status is not None:
-                basis = highspy.HighsBasis()
-                basis.col_status = _STATUS[self.col_status].tolist()
-                basis.row_status = _STATUS[self.row_status[rows]].tolist()
-                basis.alien = self.alien
-                h.setBasis(basis)
-            if outer:
-                self._add_outer_time(np.sqrt(x_upper))
-            h.run()
-            self.iterations += h.getInfo().simplex_iteration_count
-            if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
-                return None  # (bounds that cross end a pass without a basis)
-            self.z = np.asarray(h.getSolution().col_value)[: 2 * nx]
-            act = self.lazy_matrix @ self.z
-            self._keep_basis(rows, np.asarray(h.getBasicVariables()[1]), act)
-            self.alien = outer  # the next LP lacks the retry's columns and rows
-            tol = LAZY_TOL * np.maximum(np.abs(np.where(act > 0, upper, lower)), 1.0)
-            broken = ~held & ((act > upper + tol) | (act < lower - tol))
-            if not broken.any():
-                return np.maximum(self.z[:nx], 0.0), self.z[nx:]
-            held |= broken | self._near(act, lower, upper)
-
-    def _near(self, act, lower, upper):
-        """The lazy rows whose activity ``act`` has come within LAZY_SHARE of a bound (lower <
-        0 < upper: within (1 − LAZY_SHARE)·|bound| of it), and the jerk rows of the same
-        joint within LAZY_REACH nodes of a jerk row that has."""
-        with np.errstate(invalid="ignore"):
-            near = (act >= LAZY_SHARE * upper) | (act <= LAZY_SHARE * lower)
-        at = near[self.jerk_pos]
-        grid = np.zeros((self.nx, self.dof), bool)
-        grid[self.sigma_at[at], self.jerk_joint[at]] = True
-        reach = grid.copy()
-        for d in range(1, LAZY_REACH + 1):
-            reach[d:] |= grid[:-d]
-            reach[:-d] |= grid[d:]
-        near[self.jerk_pos] |= reach[self.sigma_at, self.jerk_joint]
-        return near
-
-    def _solution(self):
-        """(x ≥ 0, u) of HiGHS's optimum, or None."""
-        h, nx = self.highs, self.nx
-        if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+        if sigma is not None:
+            # objective: the time Σ Δ/ṡ to first order about ṡ = σ, i.e. maximise Σ Δ·x/σ³
+            # (the second-order pass maximises Σ Δ·x); the outer retry's is on its own columns
+            cost = -self.weight / np.maximum(sigma, 1e-3 * float(np.max(sigma))) ** 3
+            self.col_cost[:nx] = 0.0 if outer else cost
+            x_upper = np.minimum(self.x_top, sigma * sigma)
+            self.col_upper[:nx] = x_upper
+            sg = sigma[self.sigma_at]
+            with np.errstate(divide="ignore"):
+                bound = np.where(sg > 0.0, self.jerk_limit / np.where(sg > 0, sg, 1.0), np.inf)
+            bound = np.minimum(bound, highspy.kHighsInf)
+            self.row_lower[self.jerk_rows] = -bound
+            self.row_upper[self.jerk_rows] = bound
+            # the whole LP again, and the last basis: SciPy's bindings change one row's bounds
+            # per call, ~1500 calls (~2 ms) a pass on Station A's R4, where passing the LP and
+            # the basis costs ~0.2 ms and HiGHS's fresh factorisation of it ~0.5 ms (grid_law
+            # ~14 % less CPU); the same LP from the same basis
+            self._pass_model()
+            if self.basis is not None:
+                h.setBasis(self.basis)
+        if outer:
+            self._add_outer_time(np.sqrt(x_upper))
+        h.run()
+        basis = h.getBasis()
+        if sigma is not None and basis.valid:  # (a pass whose bounds cross ends without one)
+            if outer:  # the next pass's LP lacks the retry's columns and rows
+                basis.col_status = basis.col_status[: len(self.col_cost)]
+                basis.row_status = basis.row_status[: len(self.row_lower)]
+                basis.alien = True
+            self.basis = basis
+        ok = h.getModelStatus() == highspy.HighsModelStatus.kOptimal
+        z = np.asarray(h.getSolution().col_value) if ok else None
+        if z is None:
             return None
-        z = np.asarray(h.getSolution().col_value)
         return np.maximum(z[:nx], 0.0), z[nx : 2 * nx]
 
-    def _add_outer_time(self, x_root: np.ndarray) -> int:
+    def _add_outer_time(self, x_root: np.ndarray) -> None:
         """Columns and rows that make the objective an outer approximation of the time
         Σ w_i/√x_i (w_i the node weights of the first-order objective): at each node with
         √x_i's upper bound b_i > 0, a column t_i ≥ 0 and the tangents of the convex x^(−1/2)
@@ -513,7 +431,16 @@ class _GridLP:
             index.astype(np.int32).ravel(),
             value.ravel(),
         )
-        return m * k
+
+
+def _row_scale(a) -> np.ndarray:
+    """Per row of ``a`` (CSR) the power of 2 that puts its largest |coefficient| in [1, 2)
+    (1 for a row without a nonzero one)."""
+    top = np.zeros(a.shape[0])
+    filled = np.diff(a.indptr) > 0
+    top[filled] = np.maximum.reduceat(np.abs(a.data), a.indptr[:-1][filled])
+    with np.errstate(divide="ignore"):
+        return np.where(top > 0.0, np.exp2(-np.floor(np.log2(top))), 1.0)
 
 
 def grid_law(
@@ -581,7 +508,7 @@ def grid_law(
         x_cap[0] = x_top[0]
     sigma0 = np.sqrt(x_cap)
     sigma = np.sqrt(np.minimum(filled, x_cap))
-    if lp.row_status is None:  # a cached LP starts from its last call's basis
+    if lp.basis is None:  # a cached LP starts from its last call's basis
         lp.start_from(lp2)
     for outer in (False, True):
         # the retry (outer): no pass gave a law that passes the check, because every one

@@ -364,6 +364,38 @@ def test_first_pass_start_basis_reaches_the_slack_starts_optimum(monkeypatch, ro
     assert iterations[0] < iterations[1]
 
 
+@pytest.mark.parametrize("v_tcp", [0.5, 2.0])
+def test_row_scaled_pass_reaches_highs_scaled_optimum(monkeypatch, robot, kin, v_tcp):
+    # HiGHS gets the jerk LP with its rows scaled by powers of 2 (each row's largest
+    # coefficient in [1, 2), exactly) and its own scaling off. The same pass on the unscaled
+    # LP with HiGHS's own scaling reaches the same optimum: the objective to 1e-7 relative
+    # (HiGHS's feasibility tolerances, as above), and the row-scaled optimum keeps every
+    # unscaled row to 1e-6 of its largest finite bound (10x HiGHS's primal feasibility
+    # tolerance, 1e-7, which it holds on the scaled rows; measured: 2.5e-8 and 1.5e-12).
+    second, build, sigma = first_pass_lps(monkeypatch, robot, kin, v_tcp)
+    scaled, plain = build(), build()
+    data = plain.matrix[2] / plain.row_scale[plain.matrix[1]]  # the unscaled coefficients
+    plain.row_scale = np.ones_like(plain.row_scale)
+    plain.matrix = (plain.matrix[0], plain.matrix[1], data)
+    plain.highs.setOptionValue("simplex_scale_strategy", 1)
+    top = np.zeros(len(scaled.row_lower))
+    np.maximum.at(top, scaled.matrix[1], np.abs(scaled.matrix[2]))
+    assert np.all((top >= 1.0) & (top < 2.0))  # every row has a nonzero coefficient here
+    for lp in (scaled, plain):
+        lp.start_from(second)
+    x, u = scaled.solve(sigma)
+    assert plain.solve(sigma) is not None
+    objective = [lp.highs.getInfo().objective_function_value for lp in (scaled, plain)]
+    assert objective[0] == pytest.approx(objective[1], rel=1e-7)
+    indptr, index, _ = plain.matrix
+    column = np.repeat(np.arange(len(indptr) - 1), np.diff(indptr))
+    act = np.bincount(index, data * np.r_[x, u][column], minlength=len(plain.row_lower))
+    bounds = np.abs(np.c_[plain.row_lower, plain.row_upper])
+    size = np.maximum(np.max(np.where(np.isfinite(bounds), bounds, 0.0), axis=1), 1.0)
+    excess = np.maximum(act - plain.row_upper, plain.row_lower - act) / size
+    assert np.max(excess) <= 1e-6
+
+
 def test_pass_after_an_infeasible_one_reaches_the_optimum(monkeypatch, robot, kin):
     # Each pass hands HiGHS the whole LP and the last pass's basis. A pass whose LP has no
     # solution (here a node's x bound below its lower bound 0, bounds that cross) gives None
