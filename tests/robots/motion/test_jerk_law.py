@@ -9,6 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+import robots.motion.grid_lp as grid_lp
 import robots.motion.jerk_law as jerk_law
 import robots.motion.time_law as time_law
 import robots.motion.topp as topp
@@ -322,7 +323,7 @@ def first_pass_lps(monkeypatch, robot, kin, v_tcp):
     path, spline, derivs, lim, _ = seen[-1]
     built, first_sigma = [], []
 
-    class Recording(jerk_law._GridLP):
+    class Recording(jerk_law.GridLP):
         def __init__(self, *args, **kwargs):
             super().__init__(*args, **kwargs)
             built.append((self, args, kwargs))
@@ -334,12 +335,12 @@ def first_pass_lps(monkeypatch, robot, kin, v_tcp):
         return real(lp, sigma, *args, **kwargs)
 
     with monkeypatch.context() as m:
-        m.setattr(jerk_law, "_GridLP", Recording)
+        m.setattr(jerk_law, "GridLP", Recording)
         m.setattr(jerk_law, "_passes", spy)
         assert jerk_law.grid_law(path, spline, derivs, lim) is not None
     (second, _, _), (_, args, kwargs) = built
     assert second.jerk_rows.size == 0  # the second-order LP, solved once, at its optimum
-    return second, lambda: jerk_law._GridLP(*args, **kwargs), first_sigma[0]
+    return second, lambda: jerk_law.GridLP(*args, **kwargs), first_sigma[0]
 
 
 @pytest.mark.parametrize("v_tcp", [0.5, 2.0])
@@ -376,7 +377,7 @@ def test_row_scaled_pass_reaches_highs_scaled_optimum(monkeypatch, robot, kin, v
     scaled, plain = build(), build()
     data = plain.matrix[2] / plain.row_scale[plain.matrix[1]]  # the unscaled coefficients
     plain.row_scale = np.ones_like(plain.row_scale)
-    plain.matrix = (plain.matrix[0], plain.matrix[1], data)
+    plain.matrix = plain.sub = (plain.matrix[0], plain.matrix[1], data)
     plain.highs.setOptionValue("simplex_scale_strategy", 1)
     top = np.zeros(len(scaled.row_lower))
     np.maximum.at(top, scaled.matrix[1], np.abs(scaled.matrix[2]))
@@ -394,6 +395,52 @@ def test_row_scaled_pass_reaches_highs_scaled_optimum(monkeypatch, robot, kin, v
     size = np.maximum(np.max(np.where(np.isfinite(bounds), bounds, 0.0), axis=1), 1.0)
     excess = np.maximum(act - plain.row_upper, plain.row_lower - act) / size
     assert np.max(excess) <= 1e-6
+
+
+def whole_lp_objective(second, build, sigma):
+    """The optimal objective of one pass on the whole LP (a fresh LP's first pass holds every
+    row) from the second-order LP's basis."""
+    lp = build()
+    lp.start_from(second)
+    assert lp.solve(sigma) is not None and lp.rows is None or len(lp.rows) > 0
+    return lp.highs.getInfo().objective_function_value
+
+
+@pytest.mark.parametrize("v_tcp", [0.5, 2.0])
+def test_lazy_rows_passes_reach_the_whole_lps_optimum(monkeypatch, robot, kin, v_tcp):
+    # After the first pass the passes hold only the rows near a bound (grid_lp's lazy rows):
+    # each pass's optimum is that of the whole LP with the same σ (1e-7 relative, HiGHS's
+    # tolerances as above; measured: 4.7e-9 at most), on an LP of well under 60 % of the
+    # rows (measured: 21 % at v 0.5, 34 % at v 2.0).
+    second, build, sigma = first_pass_lps(monkeypatch, robot, kin, v_tcp)
+    lp = build()
+    lp.start_from(second)
+    cap = np.sqrt(lp.x_top)
+    for k in range(5):
+        x, _ = lp.solve(sigma)
+        objective = lp.highs.getInfo().objective_function_value
+        assert objective == pytest.approx(whole_lp_objective(second, build, sigma), rel=1e-7)
+        assert len(lp.rows) < 0.6 * len(lp.row_lower)
+        sigma = np.minimum(cap, (1.0 + 0.3 * 0.5**k) * np.sqrt(x))
+
+
+def test_pass_that_breaks_rows_it_does_not_hold_adds_them(monkeypatch, robot, kin):
+    # With the lazy rows cut to those at a bound (LAZY_SHARE 1, no reach), a pass at a σ 30 %
+    # above the last law's speed (jerk ranges ±j/σ tighter by 1/1.3) breaks rows the LP does
+    # not hold: it adds them and solves again (measured: 327 rows, then 405), and ends at the
+    # whole LP's optimum (1e-7, as above).
+    monkeypatch.setattr(grid_lp, "LAZY_SHARE", 1.0)
+    monkeypatch.setattr(grid_lp, "LAZY_REACH", 0)
+    second, build, sigma = first_pass_lps(monkeypatch, robot, kin, 2.0)
+    lp = build()
+    lp.start_from(second)
+    x, _ = lp.solve(sigma)
+    held = len(lp.rows)
+    sigma = np.minimum(np.sqrt(lp.x_top), 1.3 * np.sqrt(x))
+    assert lp.solve(sigma) is not None
+    assert len(lp.rows) > held  # rows joined: the pass was solved again
+    objective = lp.highs.getInfo().objective_function_value
+    assert objective == pytest.approx(whole_lp_objective(second, build, sigma), rel=1e-7)
 
 
 def test_pass_after_an_infeasible_one_reaches_the_optimum(monkeypatch, robot, kin):
