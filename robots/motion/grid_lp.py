@@ -228,19 +228,19 @@ class GridLP:
         self.matrix = (a.indptr.astype(np.int32), a.indices.astype(np.int32), data)
         self.basis = None  # the basis the next pass starts from (None: HiGHS's slack basis)
         self.highs = h
-        # lazy rows (:meth:`solve`): the inequality rows by rows, and those HiGHS holds, with
-        # their matrix (None: all)
-        self.lazy_rows = np.flatnonzero(self.row_lower < self.row_upper)
-        self.lazy_matrix = a.tocsr()[self.lazy_rows]
-        self.held = self.rows = None
+        # lazy rows (:meth:`solve`): the rows HiGHS holds (None: all) and their matrix; the
+        # inequality rows (by rows, for their values), and which of them the passes hold
+        self.rows = self.held = None
         self.sub = self.matrix
-        self.column_of = np.repeat(np.arange(n_var), np.diff(a.indptr))
-        if not second_order:
+        if second_order:  # the jerk LP is passed by each pass (solve), this one once here
+            self._pass_model()
+        else:
+            self.lazy_rows = np.flatnonzero(self.row_lower < self.row_upper)
+            self.lazy_matrix = a.tocsr()[self.lazy_rows]
+            self.column_of = np.repeat(np.arange(n_var), np.diff(a.indptr))
             self.dof = dof
             self.jerk_pos = np.searchsorted(self.lazy_rows, self.jerk_rows)
             self.jerk_joint = np.arange(len(self.jerk_rows)) % dof
-        if second_order:  # the jerk LP is passed by each pass (solve), this one once here
-            self._pass_model()
 
     def _pass_model(self) -> None:
         """The LP (the rows it holds) to HiGHS, through passModel's array form (one copy of
@@ -302,10 +302,10 @@ class GridLP:
             bound = np.minimum(bound, highspy.kHighsInf)
             self.row_lower[self.jerk_rows] = -bound
             self.row_upper[self.jerk_rows] = bound
-            # the whole LP again, and the last basis: SciPy's bindings change one row's bounds
-            # per call, ~1500 calls (~2 ms) a pass on Station A's R4, where passing the LP and
-            # the basis costs ~0.2 ms and HiGHS's fresh factorisation of it ~0.5 ms (grid_law
-            # ~14 % less CPU); the same LP from the same basis
+            # the LP (the rows it holds) again, and the last basis: SciPy's bindings change
+            # one row's bounds per call, ~1500 calls (~2 ms) a pass on Station A's R4, where
+            # passing the LP and the basis costs ~0.2 ms and HiGHS's fresh factorisation of
+            # it ~0.5 ms (grid_law ~14 % less CPU); the same LP from the same basis
             self._pass_model()
             if self.basis is not None:
                 h.setBasis(self.basis)

@@ -345,7 +345,7 @@ def first_pass_lps(monkeypatch, robot, kin, v_tcp):
 
 @pytest.mark.parametrize("v_tcp", [0.5, 2.0])
 def test_first_pass_start_basis_reaches_the_slack_starts_optimum(monkeypatch, robot, kin, v_tcp):
-    # The first jerk pass starts from the second-order LP's basis (_GridLP.start_from), not
+    # The first jerk pass starts from the second-order LP's basis (GridLP.start_from), not
     # from HiGHS's slack basis: the same LP, so both reach the same optimal objective (1e-7
     # relative: HiGHS's primal and dual feasibility tolerances, 1e-7, bound how far two
     # optimal bases' objectives can be apart; measured: 5.9e-10 and 3.1e-10 here), and the
