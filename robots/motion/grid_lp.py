@@ -17,12 +17,13 @@ Lazy rows: HiGHS's cost of a pass grows with the LP's rows (~4000 on R4, ~75 % j
 which ~7 % bind), not only with its iterations: ~1.3 ms a pass with none. The first jerk
 pass holds every row; the later ones hold the equality rows, the inequality rows whose value
 on the last optimum is beyond LAZY_SHARE of a bound (and those its basis holds at a bound),
-and the jerk rows within LAZY_REACH nodes of such a jerk row of the same joint (~35 % of the
-rows). An optimum that keeps every row it does not hold is the whole LP's optimum (a
-relaxation's optimum that is feasible); one that breaks some adds them (and those then near a
-bound) and the pass is solved again from its basis (~1 pass in 20 on R4). On the 40 replayed
-R4 laws grid_law took ~9 % less CPU than with the row scaling alone (with both, HiGHS's run()
-time a law −38 % and grid_law's CPU −17 % against neither; durations within 1.8e-7).
+and the jerk rows within LAZY_REACH nodes of such a jerk row of the same joint (16–36 % of
+the rows, 26 % on average). An optimum that keeps every row it does not hold is the whole
+LP's optimum (a relaxation's optimum that is feasible); one that breaks some adds them (and
+those then near a bound) and the pass is solved again from its basis (9 of 200 such passes
+on R4). On the 40 replayed R4 laws grid_law took ~9 % less CPU than with the row scaling
+alone (with both, HiGHS's run() time a law −38 % and grid_law's CPU −17 % against neither;
+durations within 1.8e-7).
 
 The retry's outer approximation of the time (:meth:`GridLP._add_outer_time`) adds its columns
 and rows to the LP HiGHS holds for that pass only.
@@ -43,10 +44,11 @@ from scipy.sparse import coo_matrix
 from robots.errors import MotionError
 
 #: Lazy rows (:meth:`GridLP.solve`): a row is near its bound at this share of it [1], and
-#: the jerk rows this many nodes along a joint from a near one join it [1] (choice: of the
-#: rows a pass broke that the last pass did not hold, 103 of 106 were within 2 nodes); a row
-#: is broken by more than LAZY_TOL × (1 + |its value|) [1] (choice: far below the laws'
-#: precision, above the rows' round-off).
+#: the jerk rows this many nodes along a joint from a near one join it [1] (choice, on the 40
+#: replayed R4 laws: shares 0.5 to 0.8 took the same CPU, 0.35 1 % and 0.2 3 % more; of the
+#: rows a pass broke that the last one did not hold, 103 of 106 lay within 2 nodes of a near
+#: one); a row is broken by more than LAZY_TOL × (1 + |its value|) [1] (choice: far below the
+#: laws' precision, above the rows' round-off).
 LAZY_SHARE = 0.5
 LAZY_REACH = 2
 LAZY_TOL = 1e-9
