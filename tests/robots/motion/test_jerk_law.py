@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 import pytest
 
+import robots.motion.grid_lp as grid_lp
 import robots.motion.jerk_law as jerk_law
 import robots.motion.time_law as time_law
 import robots.motion.topp as topp
@@ -287,7 +288,7 @@ def first_pass_lps(monkeypatch, robot, kin, v_tcp):
     path, spline, derivs, lim, _ = seen[-1]
     built, first_sigma = [], []
 
-    class Recording(jerk_law._GridLP):
+    class Recording(jerk_law.GridLP):
         def __init__(self, *args, **kwargs):
             super().__init__(*args, **kwargs)
             built.append((self, args, kwargs))
@@ -299,17 +300,17 @@ def first_pass_lps(monkeypatch, robot, kin, v_tcp):
         return real(lp, sigma, *args, **kwargs)
 
     with monkeypatch.context() as m:
-        m.setattr(jerk_law, "_GridLP", Recording)
+        m.setattr(jerk_law, "GridLP", Recording)
         m.setattr(jerk_law, "_passes", spy)
         assert jerk_law.grid_law(path, spline, derivs, lim) is not None
     (second, _, _), (_, args, kwargs) = built
     assert second.jerk_rows.size == 0  # the second-order LP, solved once, at its optimum
-    return second, lambda: jerk_law._GridLP(*args, **kwargs), first_sigma[0]
+    return second, lambda: jerk_law.GridLP(*args, **kwargs), first_sigma[0]
 
 
 @pytest.mark.parametrize("v_tcp", [0.5, 2.0])
 def test_first_pass_start_basis_reaches_the_slack_starts_optimum(monkeypatch, robot, kin, v_tcp):
-    # The first jerk pass starts from the second-order LP's basis (_GridLP.start_from), not
+    # The first jerk pass starts from the second-order LP's basis (GridLP.start_from), not
     # from HiGHS's slack basis: the same LP, so both reach the same optimal objective (1e-7
     # relative: HiGHS's primal and dual feasibility tolerances, 1e-7, bound how far two
     # optimal bases' objectives can be apart; measured: 5.9e-10 and 3.1e-10 here), and the
@@ -327,6 +328,84 @@ def test_first_pass_start_basis_reaches_the_slack_starts_optimum(monkeypatch, ro
         iterations.append(info.simplex_iteration_count)
     assert objective[0] == pytest.approx(objective[1], rel=1e-7)
     assert iterations[0] < iterations[1]
+
+
+@pytest.mark.parametrize("v_tcp", [0.5, 2.0])
+def test_row_scaled_pass_reaches_highs_scaled_optimum(monkeypatch, robot, kin, v_tcp):
+    # HiGHS gets the jerk LP with its rows scaled by powers of 2 (each row's largest
+    # coefficient in [1, 2), exactly) and its own scaling off. The same pass on the unscaled
+    # LP with HiGHS's own scaling reaches the same optimum: the objective to 1e-7 relative
+    # (HiGHS's feasibility tolerances, as above), and the row-scaled optimum keeps every
+    # unscaled row to 1e-6 of its largest finite bound (10x HiGHS's primal feasibility
+    # tolerance, 1e-7, which it holds on the scaled rows; measured: 2.5e-8 and 1.5e-12).
+    second, build, sigma = first_pass_lps(monkeypatch, robot, kin, v_tcp)
+    scaled, plain = build(), build()
+    data = plain.matrix[2] / plain.row_scale[plain.matrix[1]]  # the unscaled coefficients
+    plain.row_scale = np.ones_like(plain.row_scale)
+    plain.matrix = plain.sub = (plain.matrix[0], plain.matrix[1], data)
+    plain.highs.setOptionValue("simplex_scale_strategy", 1)
+    top = np.zeros(len(scaled.row_lower))
+    np.maximum.at(top, scaled.matrix[1], np.abs(scaled.matrix[2]))
+    assert np.all((top >= 1.0) & (top < 2.0))  # every row has a nonzero coefficient here
+    for lp in (scaled, plain):
+        lp.start_from(second)
+    x, u = scaled.solve(sigma)
+    assert plain.solve(sigma) is not None
+    objective = [lp.highs.getInfo().objective_function_value for lp in (scaled, plain)]
+    assert objective[0] == pytest.approx(objective[1], rel=1e-7)
+    indptr, index, _ = plain.matrix
+    column = np.repeat(np.arange(len(indptr) - 1), np.diff(indptr))
+    act = np.bincount(index, data * np.r_[x, u][column], minlength=len(plain.row_lower))
+    bounds = np.abs(np.c_[plain.row_lower, plain.row_upper])
+    size = np.maximum(np.max(np.where(np.isfinite(bounds), bounds, 0.0), axis=1), 1.0)
+    excess = np.maximum(act - plain.row_upper, plain.row_lower - act) / size
+    assert np.max(excess) <= 1e-6
+
+
+def whole_lp_objective(second, build, sigma):
+    """The optimal objective of one pass on the whole LP (a fresh LP's first pass holds every
+    row) from the second-order LP's basis."""
+    lp = build()
+    lp.start_from(second)
+    assert lp.solve(sigma) is not None and lp.rows is None or len(lp.rows) > 0
+    return lp.highs.getInfo().objective_function_value
+
+
+@pytest.mark.parametrize("v_tcp", [0.5, 2.0])
+def test_lazy_rows_passes_reach_the_whole_lps_optimum(monkeypatch, robot, kin, v_tcp):
+    # After the first pass the passes hold only the rows near a bound (grid_lp's lazy rows):
+    # each pass's optimum is that of the whole LP with the same σ (1e-7 relative, HiGHS's
+    # tolerances as above; measured: 4.7e-9 at most), on an LP of well under 60 % of the
+    # rows (measured: 21 % at v 0.5, 34 % at v 2.0).
+    second, build, sigma = first_pass_lps(monkeypatch, robot, kin, v_tcp)
+    lp = build()
+    lp.start_from(second)
+    cap = np.sqrt(lp.x_top)
+    for k in range(5):
+        x, _ = lp.solve(sigma)
+        objective = lp.highs.getInfo().objective_function_value
+        assert objective == pytest.approx(whole_lp_objective(second, build, sigma), rel=1e-7)
+        assert len(lp.rows) < 0.6 * len(lp.row_lower)
+        sigma = np.minimum(cap, (1.0 + 0.3 * 0.5**k) * np.sqrt(x))
+
+
+def test_pass_that_breaks_rows_it_does_not_hold_adds_them(monkeypatch, robot, kin):
+    # With the lazy rows cut to those at a bound (LAZY_SHARE 1, no reach), a pass at a σ 30 %
+    # above the last law's speed (jerk ranges ±j/σ tighter by 1/1.3) breaks rows the LP does
+    # not hold: it adds them and solves again (measured: 327 rows, then 405), and ends at the
+    # whole LP's optimum (1e-7, as above).
+    monkeypatch.setattr(grid_lp, "LAZY_SHARE", 1.0)
+    monkeypatch.setattr(grid_lp, "LAZY_REACH", 0)
+    second, build, sigma = first_pass_lps(monkeypatch, robot, kin, 2.0)
+    lp = build()
+    lp.start_from(second)
+    x, _ = lp.solve(sigma)
+    held = len(lp.rows)
+    sigma = np.minimum(np.sqrt(lp.x_top), 1.3 * np.sqrt(x))
+    assert lp.solve(sigma) is not None
+    assert len(lp.rows) > held  # rows joined: the pass was solved again
+    objective = lp.highs.getInfo().objective_function_value
+    assert objective == pytest.approx(whole_lp_objective(second, build, sigma), rel=1e-7)
 
 
 def test_pass_after_an_infeasible_one_reaches_the_optimum(monkeypatch, robot, kin):
