@@ -19,7 +19,12 @@ jerk pass from the second-order LP's basis, Devex pricing and whole-LP passes: p
 2.2e-8 relative; the vectorised TCP kinematics: TCP traces at round-off; the
 Levenberg–Marquardt fit polish: ψ at the optimiser's tolerance): 6 of 15 artefacts stayed
 bit-identical against the old baseline (among them the demo's written r4.mod and the plan
-table), the others moved at those levels. The
+table), the others moved at those levels. It was re-recorded again after the next stop's
+speed work (the jerk passes' row scaling and lazy rows: plans within 9.6e-8 relative, none
+slower; the check's one-pass derivatives: round-off; the scan's aimed steps: the signatures'
+points move; operations prepared as a chain from exact rest states: starts within 6.7e-10
+rad): the same 6 of 15 artefacts stayed bit-identical against the old baseline, the others
+moved at those levels. The
 first baseline (commit 5a17571, before the architecture moves) stopped matching when the
 fidelity work (torque-limited motion, data-set rules, gear loss) changed the numbers on
 purpose; before the next refactor, record a new baseline from the commit it starts at.
