@@ -2,9 +2,10 @@
 
 A sweep (:func:`sigfit.sweep_operation`) only talks to a :class:`PointEvaluator`:
 
-1. ``prepare(program, operations)`` once per program, in the parent process: one picklable
-   context per operation (for the real robot: the joint configuration at the start stop point,
-   from planning the whole program once);
+1. ``prepare(program, operations)`` once per program (in a worker of the batch's pool, which
+   then runs that program's sweeps first: :mod:`sigfit.pool`): one picklable context per
+   operation (for the real robot: the joint configuration at the start stop point, each
+   operation planned at the program's own settings from where the one before it ends);
 2. ``scan_duration_s(operation, context, parameter, value)``: the duration only, as cheaply
    as the evaluator can (the real one plans at a coarse sample rate, ``scan_resolution_s``);
    used to place the sweep grid;

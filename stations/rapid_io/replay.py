@@ -340,7 +340,7 @@ def retime_job(job: RetimeJob) -> RetimedProgram:
     """The robot's module re-timed, each stretched operation refined by re-planning it, from
     the start configurations ``job.contexts`` gives (every operation's, as the signature
     batch prepared them on the same evaluator: :attr:`sigfit.batch.BatchResult.contexts`), or
-    else prepared here (one plan of the whole program)."""
+    else prepared here (each operation planned once at the program's settings)."""
     ev = PipelineEvaluator(job.model, job.tool, datasets=("simulated",))
     ops = sigfit_operations(job.program)
     stretched = [
