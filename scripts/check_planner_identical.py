@@ -5,8 +5,9 @@
 
 Cases: every move operation of Station A (r1-r4, IRB 6640, from the joint configuration
 ``PipelineEvaluator.prepare`` starts it at) at three settings (its programmed speed data;
-v_tcp × 0.6; AccSet 50 %), each whole cycle, and three seeded random programs on the UR5 and on the UR10 (the generator of tests/robots/motion/test_torque_limits.py, seed 7)
-at v_tcp × 1 and × 0.6 of each move. Per case: the timeline's total duration and each
+v_tcp × 0.6; AccSet 50 %), each whole cycle, and three seeded random programs on the UR5
+and on the UR10 (the generator of tests/robots/motion/test_torque_limits.py, seed 7) at
+v_tcp × 1 and × 0.6 of each move. Per case: the timeline's total duration and each
 instruction's duration (exact floats, from ``plan_timeline``, no sampling), and q(t) sampled
 at 50 Hz (its SHA-256, and the samples themselves for a tolerant comparison).
 
