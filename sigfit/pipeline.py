@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from robots.errors import RobotsError
+from robots.memo import Memo
 from robots.model.robot import cached_robot
 from robots.rapid.program import Program
 from sigfit.errors import SweepError
@@ -39,8 +40,8 @@ def _timeline(
     once per process (:func:`_planned`)."""
     instructions, settings = operation.with_parameter(parameter, value)
     key = (robot_name, tool, instructions, settings, context)
-    if key in _REFERENCE:
-        return _REFERENCE[key]
+    if key in _REFERENCE.entries:
+        return _REFERENCE.entries[key]
     try:
         return _planned(*key)
     except RobotsError as e:
@@ -50,10 +51,9 @@ def _timeline(
 #: The plans :meth:`PipelineEvaluator.prepare` makes (each operation at the program's own
 #: settings, from where the one before it ends), by :func:`_planned`'s key: the first point of
 #: both of the operation's sweeps, which a batch runs in the process that prepared the
-#: program (:mod:`sigfit.pool`). Bounded [plans] (choice: a Station A program has ~15
-#: operations, a worker prepares a few programs; ~0.5 MB a plan): the oldest half goes.
-_REFERENCE: dict = {}
-_REFERENCE_SIZE = 96
+#: program (:mod:`sigfit.pool`). Bounded to 96 plans (choice: a Station A program has ~15
+#: operations, a worker prepares a few programs; ~0.5 MB a plan, measured with tracemalloc).
+_REFERENCE = Memo(96)
 
 
 @functools.lru_cache(maxsize=32)  # a sweep's scan has at most ~8 settings before its first point
@@ -158,12 +158,8 @@ class PipelineEvaluator:
             starts[op.operation_id] = q0
             value = op.reference_value("v_tcp")  # the program's own code (a cap nothing meets)
             key = (self.robot_ref, self.tool, *op.with_parameter("v_tcp", value), q0)
-            if key not in _REFERENCE:
-                if len(_REFERENCE) >= _REFERENCE_SIZE:
-                    for old in list(_REFERENCE)[: _REFERENCE_SIZE // 2]:
-                        del _REFERENCE[old]
-                _REFERENCE[key] = self._timeline(op, q0, "v_tcp", value)
-            q = _REFERENCE[key][3].position_rad
+            plan = _REFERENCE.get(key, functools.partial(self._timeline, op, q0, "v_tcp", value))
+            q = plan[3].position_rad
         missing = [op.operation_id for op in operations if op.operation_id not in starts]
         if missing:
             raise SweepError(f"{program.path}: operations {missing} are not the program's")

@@ -12,7 +12,8 @@ worker idles while another has queued units). Only the placement depends on this
 result is a function of its inputs.
 
 One single-process executor per worker, one task in flight on each: the next task is chosen
-when the last one returns (a task takes ~0.1-1 s, the hand-over ~1 ms).
+when the last one returns (a unit takes ~0.1-1 s on Station A; the hand-over, a pickled
+unit and result through a pipe, is estimated at well under 1 % of that).
 """
 
 from __future__ import annotations

@@ -67,6 +67,7 @@ from scipy.stats import qmc
 
 from robots.chain.drive import DriveParameters
 from robots.errors import ParameterFileError
+from robots.memo import Memo
 from robots.model.balancer import Balancer
 from robots.model.limits import JointLimits
 
@@ -343,7 +344,7 @@ _LINE_SPEED_FRACTIONS = 1.0 - np.arange(32) / 32.0
 COEFFICIENT_MEMO_SIZE = 512
 #: by (the model objects' ids, a digest of q, q′, q″); an entry holds the model objects
 #: themselves, so a hit is the same model (an id is only reused after its object is gone)
-_COEFFICIENTS: dict = {}
+_COEFFICIENTS = Memo(COEFFICIENT_MEMO_SIZE)
 
 
 def path_torque_coefficients(
@@ -379,9 +380,23 @@ def path_torque_coefficients(
         h.update(repr(x.shape).encode())
         h.update(np.ascontiguousarray(x).tobytes())
     key = (id(pin_model), id(drive), id(balancer), h.digest())
-    hit = _COEFFICIENTS.get(key)
-    if hit is not None and hit[0] is pin_model and hit[1] is drive and hit[2] is balancer:
-        return hit[3]
+    hit = _COEFFICIENTS.entries.get(key)
+    if hit is None or hit[0] is not pin_model or hit[1] is not drive or hit[2] is not balancer:
+        _COEFFICIENTS.entries.pop(key, None)  # (an id reused by another model)
+        hit = _COEFFICIENTS.get(
+            key,
+            lambda: (
+                pin_model,
+                drive,
+                balancer,
+                _coefficients(pin_model, drive, balancer, q, d1, d2),
+            ),
+        )
+    return hit[3]
+
+
+def _coefficients(pin_model, drive, balancer, q, d1, d2):
+    """:func:`path_torque_coefficients` computed (read-only arrays)."""
     data = pin_model.createData()
     zero = np.zeros(pin_model.nv)
     rnea = pin.rnea
@@ -394,9 +409,6 @@ def path_torque_coefficients(
     c = gravity if balancer is None else gravity - balancer.torque_nm(q)
     for x in (a, b, c):
         x.setflags(write=False)  # shared by every later call with the same path
-    if len(_COEFFICIENTS) >= COEFFICIENT_MEMO_SIZE:
-        _COEFFICIENTS.clear()
-    _COEFFICIENTS[key] = (pin_model, drive, balancer, (a, b, c))
     return a, b, c
 
 

@@ -185,7 +185,7 @@ def grid_law(
         best = _passes(lp, sigma, sigma0, s, dl, from_rest, outer=outer)
         if best is None:
             continue
-        c = law_stretch(best, path, derivs, spline, lim)
+        c = law_stretch(best, path, derivs, lim)
         if math.isfinite(c):
             return best.stretched(c * (1.0 + 1e-4)) if c > 1.0 else best
     return None

@@ -28,7 +28,7 @@ CHECK_STEP_S = 2.5e-4
 CHECK_BLOCK = 2048
 
 
-def law_stretch(prof: GridProfile, path: LinearPath, derivs, spline, lim: MoveLimits) -> float:
+def law_stretch(prof: GridProfile, path: LinearPath, derivs, lim: MoveLimits) -> float:
     """How much the realised law must be stretched in time to keep every joint limit, the
     torque bound and the TCP/orientation limit (c ≤ 1: it keeps them; inf: s(t) runs
     backwards somewhere, not a law).
@@ -48,8 +48,6 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, spline, lim: MoveLi
     exactly only at the samples where a cheap upper bound of it could exceed the other
     limits' stretch (:meth:`robots.model.dynamic_limits.PathTorque.ratio_above`, ~4 % of
     Station A's R4 samples): the stretch is the same double as with every sample evaluated.
-    ``spline`` (q itself) is no longer read: q⁗ comes from ``derivs`` too; it stays in the
-    signature that :func:`robots.motion.jerk_law.grid_law` and the tests call.
     """
     t = _check_times(prof.t_nodes)
     sv, sd, sdd, sddd, sdddd = prof.evaluate(t, snap=True)

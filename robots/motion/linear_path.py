@@ -228,12 +228,6 @@ class LinearPath:
         u, alpha, beta, _ = self._corner_u(s, k)
         return _h0(u) - alpha * _h1(u), _h5(u) + beta * _h4(u)
 
-    def _blend_slopes(self, s: np.ndarray, k: np.ndarray):
-        """da/ds, db/ds inside corner k (the speed limit needs these only: a separate method
-        saves it the four septics of a and b, ~30 % of its time)."""
-        u, alpha, beta, sigma = self._corner_u(s, k)
-        return (_dh0(u) - alpha * _dh1(u)) / sigma, (_dh5(u) + beta * _dh4(u)) / sigma
-
     def speed_limit(self, s: np.ndarray) -> np.ndarray:
         """Largest ṡ that keeps TCP speed ≤ v_tcp and reorientation ≤ v_ori [units/s].
 

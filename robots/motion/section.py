@@ -9,6 +9,7 @@ import numpy as np
 import ruckig
 
 from robots.errors import MotionError
+from robots.memo import Memo
 from robots.motion.move_limits import MoveLimits
 from robots.motion.scurve import reachable_speed
 from robots.motion.settings import TORQUE_CHECK_SHARE
@@ -77,25 +78,6 @@ def path_key(derivs, lim: MoveLimits) -> bytes:
         h.update(np.ascontiguousarray(a, dtype=float).tobytes())
         h.update(repr(np.shape(a)).encode())
     return h.digest()
-
-
-class Memo:
-    """Results of a pure function of the planner in this process, by a key that determines
-    them, so a hit returns the value a new computation would. Bounded: the oldest half goes
-    when it is full."""
-
-    def __init__(self, max_entries: int) -> None:
-        self.max_entries = max_entries
-        self.entries: dict = {}
-
-    def get(self, key, compute) -> float:
-        value = self.entries.get(key)
-        if value is None:
-            if len(self.entries) >= self.max_entries:
-                for old in list(self.entries)[: self.max_entries // 2]:
-                    del self.entries[old]
-            value = self.entries[key] = compute()
-        return value
 
 
 #: :func:`profile_stretch` results, by the path (:func:`path_key`), the section's start, its

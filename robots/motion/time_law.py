@@ -15,6 +15,7 @@ from collections import Counter
 import numpy as np
 
 from robots.errors import MotionError, MotionFallbackWarning
+from robots.memo import Memo
 from robots.motion.jerk_law import grid_law
 from robots.motion.joint_profile import ruckig_move
 from robots.motion.linear_path import LinearPath
@@ -22,7 +23,6 @@ from robots.motion.move_limits import MoveLimits
 from robots.motion.pieces import SProfile
 from robots.motion.scurve import rest_to_rest_time
 from robots.motion.section import (
-    Memo,
     boundary_speeds,
     fourth_derivative,
     path_key,

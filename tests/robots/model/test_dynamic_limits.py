@@ -150,7 +150,7 @@ def test_path_torque_coefficients_memo_is_a_fresh_computation_per_model(robot_ca
 
     first = coeffs(gun)
     again = coeffs(gun)
-    dl._COEFFICIENTS.clear()
+    dl._COEFFICIENTS.entries.clear()
     fresh = coeffs(gun)
     for x, y, z in zip(first, again, fresh, strict=True):
         assert np.array_equal(x, z) and np.array_equal(y, z) and not x.flags.writeable

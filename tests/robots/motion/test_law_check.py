@@ -25,12 +25,12 @@ def test_check_is_neither_lax_nor_strict(monkeypatch, robot, kin, v_tcp):
     # really breaks a limit on the dense grid: the check is not too strict either (within 2 %).
     _, seen = planned_laws(monkeypatch, robot, [movel(kin, Q_B, v_tcp)])
     path, spline, derivs, lim, law = seen[-1]
-    c = law_stretch(law, path, derivs, spline, lim)
+    c = law_stretch(law, path, derivs, lim)
     assert c <= 1.0
     r = dense_ratio(robot, path, spline, derivs, lim, law)
     assert r <= 1.0 + 5e-3
     fast = law.stretched(0.9)
-    c_fast = law_stretch(fast, path, derivs, spline, lim)
+    c_fast = law_stretch(fast, path, derivs, lim)
     assert c_fast == pytest.approx(c / 0.9, rel=5e-3)  # the dense slack terms shift it a bit
     assert dense_ratio(robot, path, spline, derivs, lim, fast) >= c_fast * 0.98
 
@@ -66,7 +66,7 @@ def test_check_in_blocks_gives_the_numbers_of_one_block(monkeypatch, robot, kin)
         stretch = {}
         for block in (3, 4, default, 10**9):
             monkeypatch.setattr(law_check, "CHECK_BLOCK", block)
-            stretch[block] = law_stretch(law, path, derivs, spline, tight)
+            stretch[block] = law_stretch(law, path, derivs, tight)
         assert stretch[10**9] > 5.0  # set by the tightened limit (1000^(1/k), k = 1, 2, 3)
         assert stretch[3] == stretch[4] == stretch[default] == stretch[10**9], field
 
@@ -124,7 +124,7 @@ def test_check_equals_the_per_sample_check_whichever_limit_binds(monkeypatch, ro
         "tcp": (slow, replace(lim, torque=None)),
     }
     for name, (p, limits) in cases.items():
-        got = law_stretch(law, p, derivs, spline, limits)
+        got = law_stretch(law, p, derivs, limits)
         expected = reference_stretch(law, p, derivs, spline, limits)
         assert got == pytest.approx(expected, rel=1e-13, abs=0.0), name
         # the tightened limit sets it: 1000^(1/k) of the planned law's share at least
