@@ -379,7 +379,10 @@ def _expected_cost(unit: BatchUnit) -> float:
 
 
 def _assemble(
-    batch: _Batch, refs: Sequence[_UnitRef], entries: dict[str, JournalEntry]
+    batch: _Batch,
+    refs: Sequence[_UnitRef],
+    entries: dict[str, JournalEntry],
+    envelopes: _Envelopes,
 ) -> tuple[SignatureLibrary, list[str]]:
     """The library from the journal entries, in the order of ``refs``; one warning line per
     sweep without a signature or signature below its bar."""
@@ -416,8 +419,7 @@ def _assemble(
             if sig.quality == "poor":
                 lines.append(f"{ref.key}: {sig.message}")
             signatures.append(sig)
-    if len(batch.parameters) > 1:
-        _add_envelopes(batch, refs, entries, info, signatures, notes, lines)
+    _add_envelopes(batch, envelopes, entries, info, signatures, notes, lines)
     library = SignatureLibrary(
         signatures,
         notes,
@@ -437,36 +439,74 @@ def _assemble(
     return library, lines
 
 
+class _Envelopes:
+    """The envelope fit (:mod:`sigfit.envelope`) of every operation with two or more swept
+    parameters whose sweeps have energies, made in this process as soon as the operation's
+    last unit is in: while the workers sweep on, so that the assembly is left with the fits
+    of resumed operations and of the last one only (a fit costs about one synthetic sweep,
+    ~20 ms; the 47 of Station A were ~1 s after the pool). Every fit is made from the same
+    sweeps in the same order whenever it is made."""
+
+    def __init__(self, batch: _Batch, refs: Sequence[_UnitRef]):
+        self._batch = batch
+        self._keys: dict[str, list[str]] = {}  # operation id -> its units' keys, in order
+        self._operation = {ref.key: ref.operation.operation_id for ref in refs}
+        for ref in refs:
+            self._keys.setdefault(ref.operation.operation_id, []).append(ref.key)
+        self._fits: dict[str, tuple | None] = {}
+
+    def offer(self, key: str, entries: dict[str, JournalEntry]) -> None:
+        """Fit the envelope of ``key``'s operation if all of its units are in ``entries``."""
+        op_id = self._operation[key]
+        if op_id not in self._fits and all(k in entries for k in self._keys[op_id]):
+            self._fits[op_id] = self._fit(op_id, entries)
+
+    def get(self, op_id: str, entries: dict[str, JournalEntry]) -> tuple | None:
+        """(envelope, its FitResult or FitError), or None: fewer than two usable sweeps."""
+        if op_id not in self._fits:
+            self._fits[op_id] = self._fit(op_id, entries)
+        return self._fits[op_id]
+
+    def _fit(self, op_id: str, entries: dict[str, JournalEntry]) -> tuple | None:
+        batch = self._batch
+        if len(batch.parameters) < 2:
+            return None
+        sweeps = [entries[k].sweep for k in self._keys[op_id]]
+        sweeps = [sw for sw in sweeps if sw is not None and sw.status == "ok"]
+        if len(sweeps) < 2:
+            return None  # one usable sweep is its own envelope
+        envelope = Envelope(op_id, batch.dataset, tuple(sweeps))
+        try:
+            return envelope, fit_exp2(
+                envelope.durations_s[batch.dataset], envelope.energies_j[batch.dataset], batch.bar
+            )
+        except FitError as e:
+            return envelope, e
+
+
 def _add_envelopes(
     batch: _Batch,
-    refs: Sequence[_UnitRef],
+    envelopes: _Envelopes,
     entries: dict[str, JournalEntry],
     info: dict[str, dict],
     signatures: list[Signature],
     notes: list[SweepNote],
     lines: list[str],
 ) -> None:
-    """Append an envelope signature (:mod:`sigfit.envelope`) for every operation with two or
-    more swept parameters whose sweeps have energies, fitted in this process (a fit costs
-    about one synthetic sweep; there is one per operation)."""
+    """Append the envelope signature of every operation that has one (:class:`_Envelopes`),
+    in the operations' order."""
     robot, model_hash = batch.robot, batch.identity.get("model_hash")
-    sweeps: dict[str, list] = {}
-    for ref in refs:
-        entry = entries[ref.key]
-        if entry.sweep is not None and entry.sweep.status == "ok":
-            sweeps.setdefault(ref.operation.operation_id, []).append(entry.sweep)
-    for op_id, op_sweeps in sweeps.items():
-        if len(op_sweeps) < 2:
-            continue  # one usable sweep is its own envelope
+    for op_id in {op.operation_id: None for ops in batch.operations for op in ops}:
+        made = envelopes.get(op_id, entries)
+        if made is None:
+            continue
+        envelope, fit = made
         key = f"{robot}/{op_id}/{ENVELOPE}"
-        envelope = Envelope(op_id, batch.dataset, tuple(op_sweeps))
-        try:
-            fit = fit_exp2(
-                envelope.durations_s[batch.dataset], envelope.energies_j[batch.dataset], batch.bar
+        if isinstance(fit, FitError):
+            notes.append(
+                SweepNote(robot, op_id, ENVELOPE, "failed", f"FitError: {fit}", info[op_id])
             )
-        except FitError as e:
-            notes.append(SweepNote(robot, op_id, ENVELOPE, "failed", f"FitError: {e}", info[op_id]))
-            lines.append(f"{key}: fit failed: {e}")
+            lines.append(f"{key}: fit failed: {fit}")
             continue
         sig = Signature.of_fit(
             fit,
@@ -542,14 +582,16 @@ def run_batch(
     refs = batch.units()
     entries = journal.read(ref.key for ref in refs)
     todo = [ref for ref in refs if ref.key not in entries]
+    envelopes = _Envelopes(batch, refs)
     with _progress_bar(progress, total=len(refs), done=len(entries)) as progress_bar:
 
         def record(entry: JournalEntry) -> None:
             entries[entry.key] = journal.record(entry)
             progress_bar.update(1)
+            envelopes.offer(entry.key, entries)
 
         contexts = _execute(batch, todo, record, scheduler, dask_processes)
-    library, lines = _assemble(batch, refs, entries)
+    library, lines = _assemble(batch, refs, entries, envelopes)
     library.save(batch.output)
     journal.remove()
     return BatchResult(

@@ -85,17 +85,22 @@ def run_affine(
             start(w)
         while flight:
             done, _ = wait(list(flight), return_when=FIRST_COMPLETED)
+            results = []
             for fut in done:
                 w, i = flight.pop(fut)
                 if i is None:
-                    record(fut.result())
+                    results.append(fut.result())
                 else:
                     prepared[i] = fut.result()
                     queued[w] = sorted(queued[w] + units_of(i, prepared[i]), key=cost, reverse=True)
+            # the idle workers get their next task before the results are recorded (the
+            # journal's fsynced write), so that they do not wait for the disk
             busy = {v for v, _ in flight.values()}
             for w in range(workers):
                 if w not in busy:
                     start(w)
+            for result in results:
+                record(result)
     finally:
         for p in pools:
             p.shutdown(wait=True, cancel_futures=True)
