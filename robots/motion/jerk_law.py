@@ -222,32 +222,37 @@ def _node_rows(s, d1, d2, lim: MoveLimits):
 
 
 def _velocity_curve(cx, cu, lo, hi, x_top) -> np.ndarray:
-    """The largest x = ṡ² at each node for which some s̈ keeps every row of
-    :func:`_node_rows` there (the maximum velocity curve), by bisection on x ∈ [0, x_top]
-    (the rows' feasible x form an interval that contains 0)."""
+    """The largest x = ṡ² ≤ x_top at each node for which some s̈ keeps every row of
+    :func:`_node_rows` there (the maximum velocity curve), exactly.
+
+    A row with u in it bounds u between two lines in x, L_j(x) = p_j + β_j·x below and
+    U_j(x) = q_j + β_j·x above (β_j = −cx_j/cu_j; which of lower/upper is p depends on the
+    sign of cu_j), and some u exists at x iff L_j(x) ≤ U_k(x) for every pair (j, k). With
+    x = 0 feasible, a pair whose lines approach (β_j > β_k) allows x ≤ (q_k − p_j)/(β_j − β_k)
+    and any other pair every x ≥ 0; a row free of u (|cu| < 1e-12) bounds x itself,
+    lower ≤ cx·x ≤ upper. So the curve is the smallest of these bounds and x_top, over all
+    pairs of all nodes at once (R² pairs of R rows: ~7x cheaper than the 40 steps of a
+    bisection, whose answer it is to within the bisection's 2^-40·x_top). A node where x = 0
+    itself is infeasible gets 0.
+    """
     free = np.abs(cu) < 1e-12
     safe = np.where(free, 1.0, cu)
-    # a row free of u bounds x only: its u-interval is (−inf, inf), set once by adding ∓inf
-    # (adding 0 leaves every other row's doubles as they are), and it is checked on x itself
-    pad = np.where(free, np.inf, 0.0)
-    any_free = bool(np.any(free))
-
-    def feasible(x):
-        cxx = cx * x[:, None]
-        a, b = (lo - cxx) / safe, (hi - cxx) / safe
-        ok = (np.minimum(a, b) - pad).max(axis=1) <= (np.maximum(a, b) + pad).min(axis=1)
-        if any_free:
-            ok &= np.all(~free | ((lo <= cxx) & (cxx <= hi)), axis=1)
-        return ok
-
-    top = np.minimum(x_top, 1e6)
-    ok_top = feasible(top)
-    x_lo, x_hi = np.zeros_like(top), top.copy()
-    for _ in range(40):
-        mid = 0.5 * (x_lo + x_hi)
-        f = feasible(mid)
-        x_lo, x_hi = np.where(f, mid, x_lo), np.where(f, x_hi, mid)
-    return np.where(ok_top, top, x_hi)
+    rising = cu > 0.0
+    # a row free of u puts no line on u (p = −inf, q = inf: every pair with it holds)
+    beta = np.where(free, 0.0, -cx / safe)
+    p = np.where(free, -np.inf, np.where(rising, lo, hi) / safe)
+    q = np.where(free, np.inf, np.where(rising, hi, lo) / safe)
+    gap = q[:, None, :] - p[:, :, None]  # (node, j, k): U_k − L_j at x = 0
+    approach = beta[:, :, None] - beta[:, None, :]  # how fast L_j rises towards U_k
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cross = np.where(approach > 0.0, gap / approach, np.inf)
+        x = np.minimum(np.minimum(x_top, 1e6), cross.min(axis=(1, 2)))
+        if np.any(free):
+            bound = np.where(cx > 0.0, hi / cx, np.where(cx < 0.0, lo / cx, np.inf))
+            x = np.minimum(x, np.where(free, bound, np.inf).min(axis=1))
+    at_rest = np.all(gap.min(axis=2) >= 0.0, axis=1)
+    at_rest &= np.all(~free | ((lo <= 0.0) & (0.0 <= hi)), axis=1)
+    return np.where(at_rest, x, 0.0)
 
 
 def _realise(s, dl, x, u, from_rest: bool) -> GridProfile | None:
