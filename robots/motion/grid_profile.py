@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -35,11 +36,24 @@ class GridProfile:
     sdd_nodes: np.ndarray  # (n+1,) [path units/s²]
     time_scale: float = 1.0
 
-    def __post_init__(self) -> None:
+    @cached_property
+    def _coeffs(self) -> np.ndarray:
+        """The quintics' coefficients, shape (n, 6), built on first use: a grid law's passes
+        make a profile per pass and compare their durations, and only the fastest is
+        evaluated (cached_property writes the instance's __dict__, which a frozen dataclass
+        allows)."""
         h = np.diff(self.t_nodes)
         s, sd, sdd = self.s_nodes, self.sd_nodes, self.sdd_nodes
-        coeffs = quintic_coefficients(s[:-1], sd[:-1], sdd[:-1], s[1:], sd[1:], sdd[1:], h)
-        object.__setattr__(self, "_coeffs", coeffs)
+        return quintic_coefficients(s[:-1], sd[:-1], sdd[:-1], s[1:], sd[1:], sdd[1:], h)
+
+    @cached_property
+    def _columns(self) -> tuple[np.ndarray, ...]:
+        """Each coefficient, and each multiple of one the derivatives use, as its own
+        contiguous column, built once for every :meth:`evaluate`: c0 … c5, 2c2, 3c3, 4c4,
+        6c3, 12c4, 24c4, 120c5 (the doubles n·c[i, j] gives per sample)."""
+        c = np.ascontiguousarray(self._coeffs.T)
+        multiples = ((2, 2), (3, 3), (4, 4), (6, 3), (12, 4), (24, 4), (120, 5))
+        return (*c, *(m * c[j] for m, j in multiples))
 
     @property
     def v_start(self) -> float:
@@ -70,19 +84,17 @@ class GridProfile:
         tl = np.clip(np.asarray(t, float) / k, 0.0, self.t_nodes[-1])
         i = np.clip(np.searchsorted(self.t_nodes, tl, side="right") - 1, 0, len(self.t_nodes) - 2)
         tau = tl - self.t_nodes.take(i)
-        # each coefficient, and each multiple of one the derivatives use, gathered from its own
-        # contiguous column (the doubles that n·c[i, j] gave per sample before)
-        c = np.ascontiguousarray(self._coeffs.T)
-        c0, c1, c2, c3, c4, c5 = (col.take(i) for col in c)
-        c2x2, c3x3, c4x4 = ((m * c[j]).take(i) for m, j in ((2, 2), (3, 3), (4, 4)))
-        c3x6, c4x12, c4x24 = ((m * c[j]).take(i) for m, j in ((6, 3), (12, 4), (24, 4)))
+        columns = self._columns
+        c0, c1, c2, c3, c4, c5, c2x2, c3x3, c4x4, c3x6, c4x12, c4x24 = (
+            col.take(i) for col in columns[:12]
+        )
         s = c0 + tau * (c1 + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5))))
         sd = c1 + tau * (c2x2 + tau * (c3x3 + tau * (c4x4 + tau * 5 * c5)))
         sdd = c2x2 + tau * (c3x6 + tau * (c4x12 + tau * 20 * c5))
         sddd = c3x6 + tau * (c4x24 + tau * 60 * c5)
         out = (np.clip(s, 0.0, self.length), sd / k, sdd / k**2, sddd / k**3)
         if snap:
-            return (*out, (c4x24 + (120 * c[5]).take(i) * tau) / k**4)
+            return (*out, (c4x24 + columns[12].take(i) * tau) / k**4)
         return out
 
     def time_at(self, s_target: float) -> float:
