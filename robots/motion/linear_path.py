@@ -30,9 +30,9 @@ def _exp3(w: np.ndarray) -> np.ndarray:
 # Septic Hermite basis on u in [0, 1]: value or slope at one end, zero 2nd and 3rd derivatives
 # at both, so a corner joins its lines with continuous curvature and continuous jerk (C³).
 def _h0(u, p=None):
-    """h0(u); ``p``: u³ … u⁶, if known."""
+    """h0(u); ``p``: u³ … u⁶, if known (u⁷ is one pow more)."""
     _, p4, p5, p6 = _powers(u) if p is None else p
-    return 1 - 35 * p4 + 84 * p5 - 70 * p6 + 20 * (p6 * u)
+    return 1 - 35 * p4 + 84 * p5 - 70 * p6 + 20 * u**7
 
 
 def _h1(u):
@@ -48,13 +48,8 @@ def _h5(u):
 
 
 def _powers(u):
-    """u³, u⁴, u⁵, u⁶: the powers the slope polynomials share, by products (NumPy's pow of
-    an array costs ~30 ns an element against ~1 for a product; the products differ from it
-    by a rounding or two, which the slope polynomials' cancellation near u = 0 and 1 makes
-    up to ~1e-13 of a speed limit on Station A's check samples)."""
-    u2 = u * u
-    u3 = u2 * u
-    return u3, u2 * u2, u3 * u2, u3 * u3
+    """u³, u⁴, u⁵, u⁶: the powers the slope polynomials share (each is one pow, as before)."""
+    return u**3, u**4, u**5, u**6
 
 
 def _dh0(u, p=None):

@@ -72,14 +72,10 @@ def zigzag_path(rng, radii, n_lines: int = 5) -> LinearPath:
     )
 
 
-def test_speed_limit_is_the_per_sample_formula(rng):
-    # Per-corner constants, one search for the corner and shared powers reorganise the work:
-    # on random samples, every knot, the lines' ends and the corners' entries and exits
-    # (where a sample is on a line, not in the corner), the per-sample formula's numbers.
-    # Its powers are pows, the path's products of u: a rounding apart, which the slope
-    # polynomials (terms up to 420 × a power, summing to values of order 1 and to 0 at the
-    # corner's ends) make up to ~2e-13 of the limit on such paths, so 1e-12 relative; a
-    # sample on a line is the line's own limit, the same double.
+def test_speed_limit_is_the_per_sample_formula_bit_for_bit(rng):
+    # Per-corner constants, one search for the corner and shared powers reorganise the work,
+    # not the arithmetic: on random samples, every knot, the lines' ends and the corners'
+    # entries and exits (where a sample is on a line, not in the corner), the same doubles.
     # Corners of zone radii from 1 cm to half the shorter line; corners 1 and 2 at half of
     # line 2, the shortest of lines 1-3, so that they touch (the exit of one and the entry of
     # the next one the same point in two roundings).
@@ -100,10 +96,7 @@ def test_speed_limit_is_the_per_sample_formula(rng):
             [rng.uniform(0.0, path.length, 20_000), path.knots(), path.s_points, edges]
         )
         got = path.speed_limit(s)
-        want = per_sample_speed_limit(path, s)
-        np.testing.assert_allclose(got, want, rtol=1e-12, atol=0.0)
-        on_line = ~np.any([(s > a) & (s < b) for a, b in path.corner_spans()], axis=0)
-        assert np.array_equal(got[on_line], want[on_line])
+        assert np.array_equal(got, per_sample_speed_limit(path, s))
         assert np.all(got > 0.0)
 
 
