@@ -55,7 +55,7 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, lim: MoveLimits) ->
         return math.inf
     spacing = _spacing(t)
     # the TCP limit: per sample, so all samples in one call
-    r_p = float(np.max((sd + _slack(spacing, sdd[:, None])[:, 0]) / path.speed_limit(sv)))
+    r_p = float(np.max((sd + _slack(spacing, sdd[None])[0]) / path.speed_limit(sv)))
     q = PathDerivatives(derivs)
     r_v = r_a = r_j = -math.inf
     n = len(t)
@@ -64,30 +64,34 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, lim: MoveLimits) ->
         a, b = max(lo - 1, 0), min(hi + 1, n)  # the block and its neighbours, for _slack
         inner = slice(lo - a, hi - a)
         v, vv, vvv, v4 = sd[a:b], sdd[a:b], sddd[a:b], sdddd[a:b]
-        q1, q2, q3, q4 = q.at(sv[a:b])
+        # (joints, samples): each product of the chain rule scales every joint by one value
+        # per sample, which NumPy does ~2x faster along the long axis than broadcast over 6
+        # columns (the transposes cost less than that); every number is per element, so the
+        # doubles are those of the (samples, joints) layout
+        q1, q2, q3, q4 = (d.T.copy() for d in q.at(sv[a:b]))
         # the chain rule's sums term by term in place (blocks are below NumPy's size for
         # eliding temporaries): the doubles of the sums written out
         vsq = v * v
-        qd = q1 * v[:, None]
-        qdd = q1 * vv[:, None]
-        qdd += q2 * vsq[:, None]
-        qddd = q1 * vvv[:, None]
-        qddd += q2 * (3.0 * v * vv)[:, None]
-        qddd += q3 * (vsq * v)[:, None]
-        q4t = q1 * v4[:, None]
-        q4t += q2 * (4.0 * v * vvv + 3.0 * vv * vv)[:, None]
-        q4t += q3 * (6.0 * vsq * vv)[:, None]
-        q4t += q4 * (vsq * vsq)[:, None]
+        qd = q1 * v
+        qdd = q1 * vv
+        qdd += q2 * vsq
+        qddd = q1 * vvv
+        qddd += q2 * (3.0 * v * vv)
+        qddd += q3 * (vsq * v)
+        q4t = q1 * v4
+        q4t += q2 * (4.0 * v * vvv + 3.0 * vv * vv)
+        q4t += q3 * (6.0 * vsq * vv)
+        q4t += q4 * (vsq * vsq)
         gap = spacing[a:b]
         j = _slack(gap, q4t)
         j += np.abs(qddd)
-        r_j = max(r_j, float(np.max(j[inner] / lim.max_jerk_rad_s3)))
+        r_j = max(r_j, float(np.max(j[:, inner] / lim.max_jerk_rad_s3[:, None])))
         acc = _slack(gap, qddd)
         acc += np.abs(qdd)
-        r_a = max(r_a, float(np.max(acc[inner] / lim.max_acceleration_rad_s2)))
+        r_a = max(r_a, float(np.max(acc[:, inner] / lim.max_acceleration_rad_s2[:, None])))
         vel = _slack(gap, qdd)
         vel += np.abs(qd)
-        r_v = max(r_v, float(np.max(vel[inner] / lim.max_velocity_rad_s)))
+        r_v = max(r_v, float(np.max(vel[:, inner] / lim.max_velocity_rad_s[:, None])))
     others = max(r_v, math.sqrt(max(r_a, 0.0)), float(np.cbrt(r_j)), r_p)
     r_t = 0.0
     if lim.torque is not None:
@@ -118,13 +122,14 @@ def _spacing(t: np.ndarray) -> np.ndarray:
 
 def _slack(spacing: np.ndarray, derivative: np.ndarray) -> np.ndarray:
     """What a quantity can move between a sample and its neighbours, given its derivative at
-    the samples (shape (n, dof)) and the samples' :func:`_spacing`: the largest |derivative|
-    of the sample and its two neighbours × 1.5 × the longer of its two spacings / 2. Local,
-    so that the short intervals next to a stop, where the snap is large but the samples are
-    dense, do not set the slack of the whole law."""
+    the samples (shape (dof, n): samples along the last axis) and the samples'
+    :func:`_spacing`: the largest |derivative| of the sample and its two neighbours × 1.5 ×
+    the longer of its two spacings / 2. Local, so that the short intervals next to a stop,
+    where the snap is large but the samples are dense, do not set the slack of the whole
+    law."""
     d = np.abs(derivative)
     near = d.copy()
-    np.maximum(near[1:], d[:-1], out=near[1:])
-    np.maximum(near[:-1], d[1:], out=near[:-1])
-    near *= (0.75 * spacing)[:, None]
+    np.maximum(near[:, 1:], d[:, :-1], out=near[:, 1:])
+    np.maximum(near[:, :-1], d[:, 1:], out=near[:, :-1])
+    near *= 0.75 * spacing
     return near

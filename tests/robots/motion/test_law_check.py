@@ -84,7 +84,15 @@ def reference_stretch(prof, path, derivs, spline, lim) -> float:
     qdd = q1 * vv + q2 * v * v
     qddd = q1 * vvv + 3.0 * q2 * v * vv + q3 * v**3
     q4t = q1 * v4 + 4.0 * q2 * v * vvv + 3.0 * q2 * vv * vv + 6.0 * q3 * v * v * vv + q4 * v**4
-    slack = law_check._slack
+
+    def slack(spacing, derivative):
+        # the docstring's definition, written out: max |derivative| of a sample and its two
+        # neighbours × 0.75 × its longer spacing (samples along the first axis here)
+        d = np.abs(derivative)
+        padded = np.concatenate([d[:1], d, d[-1:]])
+        near = np.maximum(np.maximum(padded[:-2], padded[1:-1]), padded[2:])
+        return near * (0.75 * spacing)[:, None]
+
     r_j = np.max((np.abs(qddd) + slack(gap, q4t)) / lim.max_jerk_rad_s3)
     r_a = np.max((np.abs(qdd) + slack(gap, qddd)) / lim.max_acceleration_rad_s2)
     r_v = np.max((np.abs(qd) + slack(gap, qdd)) / lim.max_velocity_rad_s)
