@@ -261,17 +261,18 @@ def _realise(s, dl, x, u, from_rest: bool) -> GridProfile | None:
     None if the speed vanishes inside the path."""
     n = len(dl)
     sd = np.sqrt(x)
+    # the intervals of the quadrature: all but the last one, and the first one unless the
+    # law starts from rest (those are pure jerk phases), a slice of the grid
+    quad = slice(1 if from_rest else 0, n - 1)
     g, w = _GAUSS_NODES, _GAUSS_WEIGHTS
-    sig = 0.5 * dl[:, None] * (g + 1.0)[None]  # (n, 8)
-    slope = (u[1:] - u[:-1]) / dl
-    xs = x[:-1, None] + 2.0 * u[:-1, None] * sig + slope[:, None] * sig * sig
-    general = np.ones(n, bool)
-    general[-1] = False
-    general[0] = not from_rest
-    if np.any(xs[general] <= 0.0) or sd[n - 1] <= 0.0 or (from_rest and sd[1] <= 0.0):
+    d = dl[quad]
+    sig = 0.5 * d[:, None] * (g + 1.0)[None]  # (intervals, 8)
+    slope = (u[1:] - u[:-1])[quad] / d
+    xs = x[quad, None] + 2.0 * u[quad, None] * sig + slope[:, None] * sig * sig
+    if np.any(xs <= 0.0) or sd[n - 1] <= 0.0 or (from_rest and sd[1] <= 0.0):
         return None
     h = np.empty(n)
-    h[general] = 0.5 * dl[general] * np.sum(w / np.sqrt(xs[general]), axis=1)
+    h[quad] = 0.5 * d * np.sum(w / np.sqrt(xs), axis=1)
     h[-1] = 3.0 * dl[-1] / sd[n - 1]
     if from_rest:
         h[0] = 3.0 * dl[0] / sd[1]

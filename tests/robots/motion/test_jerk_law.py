@@ -7,6 +7,7 @@ import warnings
 
 import numpy as np
 import pytest
+from scipy.integrate import quad
 
 import robots.motion.grid_lp as grid_lp
 import robots.motion.jerk_law as jerk_law
@@ -100,6 +101,46 @@ def test_realisation_meets_the_nodes_and_integrates(monkeypatch, robot, kin):
         assert np.max(np.abs(vals[lower][0] + integral - vals[lower])) < tol
     # s never runs backwards and ends at rest at the path's end
     assert np.all(np.diff(vals[0]) >= -1e-12) and abs(vals[0][-1] - law.length) < 1e-9
+
+
+@pytest.mark.parametrize("from_rest", [True, False])
+def test_realised_times_are_the_integral_of_ds_over_speed(rng, from_rest):
+    # _realise's interval durations against scipy's adaptive quadrature of ∫ds/√x(s) with
+    # x(s) = x_i + 2u_i·σ + (u_{i+1} − u_i)/Δ_i·σ² (its own Gauss-Legendre rule, 8 points:
+    # on x bounded away from 0 it errs by < 1e-12 relative; 1e-10 allows that and quad's
+    # 1e-13), and the pure jerk phases at the ends, 3Δ/ṡ at the inner node
+    n = 50
+    dl = rng.uniform(2e-3, 1e-2, n)
+    s = np.concatenate([[0.0], np.cumsum(dl)])
+    x = rng.uniform(0.5, 2.0, n + 1)
+    x[-1] = 0.0
+    if from_rest:
+        x[0] = 0.0
+    # u with x_{i+1} − x_i = Δ_i(u_i + u_{i+1}) is not needed for ∫ds/ṡ: any u keeps x > 0
+    u = rng.uniform(-2.0, 2.0, n + 1)
+    prof = jerk_law._realise(s, dl, x, u, from_rest)
+    h = np.diff(prof.t_nodes)
+    first, checked = (1 if from_rest else 0), 0
+    for i in range(first, n - 1):
+        slope = (u[i + 1] - u[i]) / dl[i]
+
+        def speed(sig, i=i, slope=slope):
+            return math.sqrt(x[i] + 2.0 * u[i] * sig + slope * sig * sig)
+
+        if min(x[i] + 2.0 * u[i] * g + slope * g * g for g in np.linspace(0.0, dl[i], 50)) < 0.2:
+            continue  # x near 0 inside: the 8-point rule's error grows there (not this test)
+        want = quad(lambda sig: 1.0 / speed(sig), 0.0, dl[i], epsabs=0.0, epsrel=1e-13)[0]
+        assert h[i] == pytest.approx(want, rel=1e-10), i
+        checked += 1
+    assert checked > 25  # most intervals keep x well above 0
+    assert h[-1] == pytest.approx(3.0 * dl[-1] / math.sqrt(x[-2]), rel=1e-15)
+    if from_rest:
+        assert h[0] == pytest.approx(3.0 * dl[0] / math.sqrt(x[1]), rel=1e-15)
+    # a speed that vanishes inside the path: no law
+    x_stop = x.copy()
+    x_stop[n // 2] = 0.0
+    u_stop = np.zeros(n + 1)
+    assert jerk_law._realise(s, dl, x_stop, u_stop, from_rest) is None
 
 
 @pytest.mark.parametrize("v_tcp", [1.0, 2.0])
