@@ -55,7 +55,7 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, lim: MoveLimits) ->
         return math.inf
     spacing = _spacing(t)
     # the TCP limit: per sample, so all samples in one call
-    r_p = float(np.max((sd + _slack(spacing, sdd[None])[0]) / path.speed_limit(sv)))
+    r_p = float(np.max((sd + _slack(spacing, np.abs(sdd)[None])[0]) / path.speed_limit(sv)))
     q = PathDerivatives(derivs)
     r_v = r_a = r_j = -math.inf
     n = len(t)
@@ -82,15 +82,18 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, lim: MoveLimits) ->
         q4t += q2 * (4.0 * v * vvv + 3.0 * vv * vv)
         q4t += q3 * (6.0 * vsq * vv)
         q4t += q4 * (vsq * vsq)
+        # only magnitudes from here on: each taken once, in place
+        for quantity in (qd, qdd, qddd, q4t):
+            np.abs(quantity, out=quantity)
         gap = spacing[a:b]
         j = _slack(gap, q4t)
-        j += np.abs(qddd)
+        j += qddd
         r_j = max(r_j, float(np.max(j[:, inner] / lim.max_jerk_rad_s3[:, None])))
         acc = _slack(gap, qddd)
-        acc += np.abs(qdd)
+        acc += qdd
         r_a = max(r_a, float(np.max(acc[:, inner] / lim.max_acceleration_rad_s2[:, None])))
         vel = _slack(gap, qdd)
-        vel += np.abs(qd)
+        vel += qd
         r_v = max(r_v, float(np.max(vel[:, inner] / lim.max_velocity_rad_s[:, None])))
     others = max(r_v, math.sqrt(max(r_a, 0.0)), float(np.cbrt(r_j)), r_p)
     r_t = 0.0
@@ -120,16 +123,15 @@ def _spacing(t: np.ndarray) -> np.ndarray:
     return np.maximum(np.concatenate([gaps[:1], gaps]), np.concatenate([gaps, gaps[-1:]]))
 
 
-def _slack(spacing: np.ndarray, derivative: np.ndarray) -> np.ndarray:
-    """What a quantity can move between a sample and its neighbours, given its derivative at
-    the samples (shape (dof, n): samples along the last axis) and the samples'
-    :func:`_spacing`: the largest |derivative| of the sample and its two neighbours × 1.5 ×
-    the longer of its two spacings / 2. Local, so that the short intervals next to a stop,
-    where the snap is large but the samples are dense, do not set the slack of the whole
-    law."""
-    d = np.abs(derivative)
-    near = d.copy()
-    np.maximum(near[:, 1:], d[:, :-1], out=near[:, 1:])
-    np.maximum(near[:, :-1], d[:, 1:], out=near[:, :-1])
+def _slack(spacing: np.ndarray, magnitude: np.ndarray) -> np.ndarray:
+    """What a quantity can move between a sample and its neighbours, given the magnitude
+    |derivative| of its derivative at the samples (shape (dof, n): samples along the last
+    axis) and the samples' :func:`_spacing`: the largest magnitude of the sample and its two
+    neighbours × 1.5 × the longer of its two spacings / 2. Local, so that the short intervals
+    next to a stop, where the snap is large but the samples are dense, do not set the slack
+    of the whole law."""
+    near = magnitude.copy()
+    np.maximum(near[:, 1:], magnitude[:, :-1], out=near[:, 1:])
+    np.maximum(near[:, :-1], magnitude[:, 1:], out=near[:, :-1])
     near *= 0.75 * spacing
     return near
