@@ -22,10 +22,11 @@ from robots.motion.settings import TORQUE_CHECK_SHARE
 
 #: Longest sample spacing of the realisation's check [s].
 CHECK_STEP_S = 2.5e-4
-#: Samples the check evaluates at once [1] (choice: its (samples, joints) temporaries of
-#: ~100 kB each stay in cache; on Station A's R4, whose laws have ~13 000 samples, the check
-#: took 8.2 ms per law CPU, against 9.1 with 1024, 10.2 with 4096 and 13.9 in one block).
-CHECK_BLOCK = 2048
+#: Samples the check evaluates at once [1] (choice: on the (joints, samples) layout, on the
+#: 47 laws of scripts/bench_grid_law.py's capture, ~11 000 samples each, medians of 8
+#: interleaved replays: 6.7 ms per law CPU, against 7.5 with 2048, 7.0 with 4096, 6.7 with
+#: 16 384 and 7.3 in one block; its (joints, samples) temporaries are ~400 kB each).
+CHECK_BLOCK = 8192
 
 
 def law_stretch(prof: GridProfile, path: LinearPath, derivs, lim: MoveLimits) -> float:

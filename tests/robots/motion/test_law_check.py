@@ -52,23 +52,24 @@ def test_check_samples_are_those_of_linspace_per_interval(rng):
 def test_check_in_blocks_gives_the_numbers_of_one_block(monkeypatch, robot, kin):
     # law_stretch goes through its samples CHECK_BLOCK at a time, each block with its
     # neighbours for the slack: with blocks of 3 and 4 samples (every sample is next to a
-    # block edge or on it, where a missing neighbour would change its slack) and of the
-    # default size, the stretch is the float of one block over all samples, exactly (every
-    # quantity is per sample; only the maxima combine). Each joint limit in turn is made
-    # 1000x tighter (and the torque bound dropped), so that each is the one that sets the
-    # stretch, through its own slack term.
+    # block edge or on it, where a missing neighbour would change its slack), of 2048 (four
+    # blocks here) and of the default size, the stretch is the float of one block over all
+    # samples, exactly (every quantity is per sample; only the maxima combine). Each joint
+    # limit in turn is made 1000x tighter (and the torque bound dropped), so that each is
+    # the one that sets the stretch, through its own slack term.
     _, seen = planned_laws(monkeypatch, robot, [movel(kin, Q_B, 0.5)])
     path, spline, derivs, lim, law = seen[-1]
     default = law_check.CHECK_BLOCK
-    assert len(_check_times(law.t_nodes)) > 2 * default  # several blocks of the default
+    assert len(_check_times(law.t_nodes)) > 4 * 2048  # several blocks of 2048
     for field in ("max_velocity_rad_s", "max_acceleration_rad_s2", "max_jerk_rad_s3"):
         tight = replace(lim, torque=None, **{field: getattr(lim, field) * 1e-3})
         stretch = {}
-        for block in (3, 4, default, 10**9):
+        for block in (3, 4, 2048, default, 10**9):
             monkeypatch.setattr(law_check, "CHECK_BLOCK", block)
             stretch[block] = law_stretch(law, path, derivs, tight)
         assert stretch[10**9] > 5.0  # set by the tightened limit (1000^(1/k), k = 1, 2, 3)
-        assert stretch[3] == stretch[4] == stretch[default] == stretch[10**9], field
+        assert stretch[3] == stretch[4] == stretch[2048] == stretch[10**9], field
+        assert stretch[default] == stretch[10**9], field
 
 
 def reference_stretch(prof, path, derivs, spline, lim) -> float:
