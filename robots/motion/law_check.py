@@ -22,10 +22,11 @@ from robots.motion.settings import TORQUE_CHECK_SHARE
 
 #: Longest sample spacing of the realisation's check [s].
 CHECK_STEP_S = 2.5e-4
-#: Samples the check evaluates at once [1] (choice: its (samples, joints) temporaries of
-#: ~100 kB each stay in cache; on Station A's R4, whose laws have ~13 000 samples, the check
-#: took 8.2 ms per law CPU, against 9.1 with 1024, 10.2 with 4096 and 13.9 in one block).
-CHECK_BLOCK = 2048
+#: Samples the check evaluates at once [1] (choice: on the (joints, samples) layout, on the
+#: 47 laws of scripts/bench_grid_law.py's capture, ~11 000 samples each, medians of 8
+#: interleaved replays: 6.7 ms per law CPU, against 7.5 with 2048, 7.0 with 4096, 6.7 with
+#: 16 384 and 7.3 in one block; its (joints, samples) temporaries are ~400 kB each).
+CHECK_BLOCK = 8192
 
 
 def law_stretch(prof: GridProfile, path: LinearPath, derivs, lim: MoveLimits) -> float:
@@ -55,7 +56,7 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, lim: MoveLimits) ->
         return math.inf
     spacing = _spacing(t)
     # the TCP limit: per sample, so all samples in one call
-    r_p = float(np.max((sd + _slack(spacing, sdd[:, None])[:, 0]) / path.speed_limit(sv)))
+    r_p = float(np.max((sd + _slack(spacing, np.abs(sdd)[None])[0]) / path.speed_limit(sv)))
     q = PathDerivatives(derivs)
     r_v = r_a = r_j = -math.inf
     n = len(t)
@@ -64,30 +65,37 @@ def law_stretch(prof: GridProfile, path: LinearPath, derivs, lim: MoveLimits) ->
         a, b = max(lo - 1, 0), min(hi + 1, n)  # the block and its neighbours, for _slack
         inner = slice(lo - a, hi - a)
         v, vv, vvv, v4 = sd[a:b], sdd[a:b], sddd[a:b], sdddd[a:b]
-        q1, q2, q3, q4 = q.at(sv[a:b])
+        # (joints, samples): each product of the chain rule scales every joint by one value
+        # per sample, which NumPy does ~2x faster along the long axis than broadcast over 6
+        # columns (the transposes cost less than that); every number is per element, so the
+        # doubles are those of the (samples, joints) layout
+        q1, q2, q3, q4 = (d.T.copy() for d in q.at(sv[a:b]))
         # the chain rule's sums term by term in place (blocks are below NumPy's size for
         # eliding temporaries): the doubles of the sums written out
         vsq = v * v
-        qd = q1 * v[:, None]
-        qdd = q1 * vv[:, None]
-        qdd += q2 * vsq[:, None]
-        qddd = q1 * vvv[:, None]
-        qddd += q2 * (3.0 * v * vv)[:, None]
-        qddd += q3 * (vsq * v)[:, None]
-        q4t = q1 * v4[:, None]
-        q4t += q2 * (4.0 * v * vvv + 3.0 * vv * vv)[:, None]
-        q4t += q3 * (6.0 * vsq * vv)[:, None]
-        q4t += q4 * (vsq * vsq)[:, None]
+        qd = q1 * v
+        qdd = q1 * vv
+        qdd += q2 * vsq
+        qddd = q1 * vvv
+        qddd += q2 * (3.0 * v * vv)
+        qddd += q3 * (vsq * v)
+        q4t = q1 * v4
+        q4t += q2 * (4.0 * v * vvv + 3.0 * vv * vv)
+        q4t += q3 * (6.0 * vsq * vv)
+        q4t += q4 * (vsq * vsq)
+        # only magnitudes from here on: each taken once, in place
+        for quantity in (qd, qdd, qddd, q4t):
+            np.abs(quantity, out=quantity)
         gap = spacing[a:b]
         j = _slack(gap, q4t)
-        j += np.abs(qddd)
-        r_j = max(r_j, float(np.max(j[inner] / lim.max_jerk_rad_s3)))
+        j += qddd
+        r_j = max(r_j, float(np.max(j[:, inner] / lim.max_jerk_rad_s3[:, None])))
         acc = _slack(gap, qddd)
-        acc += np.abs(qdd)
-        r_a = max(r_a, float(np.max(acc[inner] / lim.max_acceleration_rad_s2)))
+        acc += qdd
+        r_a = max(r_a, float(np.max(acc[:, inner] / lim.max_acceleration_rad_s2[:, None])))
         vel = _slack(gap, qdd)
-        vel += np.abs(qd)
-        r_v = max(r_v, float(np.max(vel[inner] / lim.max_velocity_rad_s)))
+        vel += qd
+        r_v = max(r_v, float(np.max(vel[:, inner] / lim.max_velocity_rad_s[:, None])))
     others = max(r_v, math.sqrt(max(r_a, 0.0)), float(np.cbrt(r_j)), r_p)
     r_t = 0.0
     if lim.torque is not None:
@@ -116,15 +124,15 @@ def _spacing(t: np.ndarray) -> np.ndarray:
     return np.maximum(np.concatenate([gaps[:1], gaps]), np.concatenate([gaps, gaps[-1:]]))
 
 
-def _slack(spacing: np.ndarray, derivative: np.ndarray) -> np.ndarray:
-    """What a quantity can move between a sample and its neighbours, given its derivative at
-    the samples (shape (n, dof)) and the samples' :func:`_spacing`: the largest |derivative|
-    of the sample and its two neighbours × 1.5 × the longer of its two spacings / 2. Local,
-    so that the short intervals next to a stop, where the snap is large but the samples are
-    dense, do not set the slack of the whole law."""
-    d = np.abs(derivative)
-    near = d.copy()
-    np.maximum(near[1:], d[:-1], out=near[1:])
-    np.maximum(near[:-1], d[1:], out=near[:-1])
-    near *= (0.75 * spacing)[:, None]
+def _slack(spacing: np.ndarray, magnitude: np.ndarray) -> np.ndarray:
+    """What a quantity can move between a sample and its neighbours, given the magnitude
+    |derivative| of its derivative at the samples (shape (dof, n): samples along the last
+    axis) and the samples' :func:`_spacing`: the largest magnitude of the sample and its two
+    neighbours × 1.5 × the longer of its two spacings / 2. Local, so that the short intervals
+    next to a stop, where the snap is large but the samples are dense, do not set the slack
+    of the whole law."""
+    near = magnitude.copy()
+    np.maximum(near[:, 1:], magnitude[:, :-1], out=near[:, 1:])
+    np.maximum(near[:, :-1], magnitude[:, 1:], out=near[:, :-1])
+    near *= 0.75 * spacing
     return near
