@@ -1,6 +1,9 @@
 """Benchmark of the energy chain, in one run.
 
 Prints
+* the batched RNEA (robots.model.chain_dynamics) against Pinocchio's per-sample loop on 2000
+  samples, and the `simulated` chain's energy run with each, as ratios of paired, interleaved
+  timings (new, old, new, old, ...: the host's speed drifts between runs);
 * the `simulated` chain's cost per sample (nominal RNEA + drives + 10 kHz DC link + data-set
   numbers) against a bare ``pinocchio.rnea`` loop over the same samples (goal: ratio <= 2);
 * the MuJoCo plant's speed in multiples of real time on one core (goal: >= 200x), at the
@@ -20,10 +23,12 @@ import time
 import numpy as np
 import pinocchio as pin
 
+import robots.model.dynamics as dynamics
 from robots import load_robot
 from robots.energy.plant import PlantDeviations, ServoSettings, simulate_plant
 from robots.energy.run import _chain_result, simulated_chain
-from robots.model.dynamics import inverse_dynamics
+from robots.model.chain_dynamics import chain_rnea, revolute_chain
+from robots.model.dynamics import _rnea_per_sample, inverse_dynamics
 from robots.motion.joint_move import joint_moves
 
 DEG = np.pi / 180.0
@@ -36,6 +41,55 @@ def best_of(fn, repeats: int) -> float:
         fn()
         times.append(time.process_time() - t0)
     return min(times)
+
+
+def paired_ratio(new, old, pairs: int) -> tuple[float, float, float]:
+    """(median of new/old over interleaved pairs, best new, best old) of CPU times [s]."""
+    ratios, t_new, t_old = [], [], []
+    for _ in range(pairs):
+        t0 = time.process_time()
+        new()
+        t1 = time.process_time()
+        old()
+        t2 = time.process_time()
+        t_new.append(t1 - t0)
+        t_old.append(t2 - t1)
+        ratios.append((t1 - t0) / (t2 - t1))
+    return float(np.median(ratios)), min(t_new), min(t_old)
+
+
+def bench_batched_rnea(robot, traj, pairs: int) -> None:
+    """The batched RNEA against Pinocchio's loop: alone, and in a `simulated` energy run."""
+    model = robot.pin_model
+    chain = revolute_chain(model)
+    q, qd, qdd = (a[:2000] for a in (traj.q, traj.qd, traj.qdd))
+    ratio, t_new, t_old = paired_ratio(
+        lambda: chain_rnea(chain, q, qd, qdd),
+        lambda: _rnea_per_sample(model, q, qd, qdd),
+        pairs,
+    )
+    print(
+        f"RNEA, 2000 samples: batched {1e3 * t_new:.2f} ms, Pinocchio loop {1e3 * t_old:.2f} ms, "
+        f"batched / loop {ratio:.2f} (median of {pairs} pairs)"
+    )
+
+    def energy_run() -> None:
+        chain_trace, _ = simulated_chain(robot, traj)
+        _chain_result("simulated", traj, chain_trace, robot.supply, [])
+
+    def energy_run_loop() -> None:
+        batched = dynamics.revolute_chain
+        dynamics.revolute_chain = lambda model: None
+        try:
+            energy_run()
+        finally:
+            dynamics.revolute_chain = batched
+
+    ratio, t_new, t_old = paired_ratio(energy_run, energy_run_loop, pairs)
+    print(
+        f"simulated energy run, {traj.n_samples} samples: batched RNEA {1e3 * t_new:.2f} ms, "
+        f"Pinocchio loop {1e3 * t_old:.2f} ms, ratio {ratio:.2f} (median of {pairs} pairs)"
+    )
 
 
 def main() -> None:
@@ -62,6 +116,7 @@ def main() -> None:
         _chain_result("simulated", traj, chain, robot.supply, [])
 
     simulated()  # warm caches and imports
+    bench_batched_rnea(robot, traj, pairs=3 * args.repeats)
     t_rnea = best_of(bare_rnea, args.repeats)
     t_sim = best_of(simulated, args.repeats)
     print(f"trajectory: {n} samples, {traj.duration_s:.2f} s (irb6640, spot gun, fast round trip)")

@@ -33,7 +33,7 @@ _AXES = {
 }
 
 
-def _axis(joint) -> np.ndarray | None:
+def revolute_axis(joint) -> np.ndarray | None:
     """The joint's unit axis in its own frame, or None for a joint this module does not cover."""
     name = joint.shortname()
     if name in _AXES:
@@ -47,7 +47,7 @@ def _axis(joint) -> np.ndarray | None:
 def supports(model: pin.Model) -> bool:
     """True where every joint of ``model`` is a 1-DoF revolute joint (nq = nv)."""
     return model.nq == model.nv and all(
-        _axis(model.joints[k]) is not None for k in range(1, model.njoints)
+        revolute_axis(model.joints[k]) is not None for k in range(1, model.njoints)
     )
 
 
@@ -91,7 +91,7 @@ def point_kinematics(
         k = int(model.parents[k])
     for k in reversed(chain):
         joint = model.joints[k]
-        axis = _axis(joint)
+        axis = revolute_axis(joint)
         i = joint.idx_q
         place = model.jointPlacements[k]
         r = np.einsum("ijn,j->in", rot, place.translation)

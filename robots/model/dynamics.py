@@ -1,7 +1,8 @@
 """Nominal inverse dynamics along a trajectory: the torques of the `simulated` data set.
 
-The rigid bodies follow (2.1), τ = A(q)·q̈ + J(q, q̇) + Q(q), evaluated with Pinocchio's RNEA
-on the robot's nominal model (links and the tool as payload). The motor must also carry the
+The rigid bodies follow (2.1), τ = A(q)·q̈ + J(q, q̇) + Q(q), evaluated with the recursive
+Newton–Euler algorithm (:mod:`robots.model.chain_dynamics`, or Pinocchio's) on the robot's
+nominal model (links and the tool as payload). The motor must also carry the
 gear friction and the reducer's load-dependent loss and accelerate its rotor, and it is
 helped by the axis-2 balancer, so the torque it delivers at the joint is
 
@@ -21,6 +22,7 @@ import pinocchio as pin
 
 from robots.chain.drive import gear_loss_torque_nm, joint_friction_torque_nm
 from robots.errors import MotionError
+from robots.model.chain_dynamics import chain_rnea, revolute_chain
 
 
 @dataclass(frozen=True)
@@ -52,7 +54,12 @@ class JointTorques:
 
 
 def rnea_torque_nm(robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-    """Pinocchio RNEA over samples, τ = A(q)·q̈ + J(q, q̇) + Q(q) (2.1) [N·m].
+    """The RNEA over samples, τ = A(q)·q̈ + J(q, q̇) + Q(q) (2.1) [N·m].
+
+    A chain of revolute joints (every registered robot) goes through
+    :func:`robots.model.chain_dynamics.chain_rnea`, all samples through each joint at once;
+    another model through Pinocchio's ``rnea`` sample by sample (:func:`_rnea_per_sample`).
+    Both give the same torques to round-off (tests/robots/model/test_chain_dynamics.py).
 
     Args:
         robot: a :class:`robots.model.robot.Robot` (its ``pin_model``, tool included).
@@ -62,15 +69,22 @@ def rnea_torque_nm(robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.
     Returns:
         Shape (n_samples, n_joints).
     """
-    q = np.ascontiguousarray(q, dtype=float)
-    qd = np.ascontiguousarray(qd, dtype=float)
-    qdd = np.ascontiguousarray(qdd, dtype=float)
     model = robot.pin_model
+    q, qd, qdd = (np.asarray(a, dtype=float) for a in (q, qd, qdd))
     if q.ndim != 2 or q.shape[1] != model.nq or qd.shape != q.shape or qdd.shape != q.shape:
         raise MotionError(
             f"rnea_torque_nm: q {q.shape}, qd {qd.shape}, qdd {qdd.shape} must all be "
             f"(n_samples, {model.nq})"
         )
+    chain = revolute_chain(model)
+    if chain is not None:
+        return chain_rnea(chain, q, qd, qdd)
+    return _rnea_per_sample(model, q, qd, qdd)
+
+
+def _rnea_per_sample(model: pin.Model, q, qd, qdd) -> np.ndarray:
+    """:func:`rnea_torque_nm` through Pinocchio's ``rnea``, one sample at a time."""
+    q, qd, qdd = (np.ascontiguousarray(a, dtype=float) for a in (q, qd, qdd))
     data = model.createData()
     rnea = pin.rnea
     # iterating rows with zip is cheaper than indexing q[k]; rnea returns a fresh array,
