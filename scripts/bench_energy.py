@@ -27,8 +27,9 @@ import robots.model.dynamics as dynamics
 from robots import load_robot
 from robots.energy.plant import PlantDeviations, ServoSettings, simulate_plant
 from robots.energy.run import _chain_result, simulated_chain
-from robots.model.chain_dynamics import chain_rnea, revolute_chain
+from robots.model.chain_dynamics import chain_rnea
 from robots.model.dynamics import _rnea_per_sample, inverse_dynamics
+from robots.model.revolute_chain import revolute_chain
 from robots.motion.joint_move import joint_moves
 
 DEG = np.pi / 180.0

@@ -22,7 +22,8 @@ import pinocchio as pin
 
 from robots.chain.drive import gear_loss_torque_nm, joint_friction_torque_nm
 from robots.errors import MotionError
-from robots.model.chain_dynamics import chain_rnea, revolute_chain
+from robots.model.chain_dynamics import chain_rnea
+from robots.model.revolute_chain import revolute_chain
 
 
 @dataclass(frozen=True)

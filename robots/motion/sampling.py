@@ -8,10 +8,11 @@ import numpy as np
 import pinocchio as pin
 
 from robots.errors import MotionError
-from robots.model.chain_kinematics import point_kinematics, supports
+from robots.model.chain_kinematics import point_kinematics
 from robots.model.kinematics import (
     ArmKinematics,
 )
+from robots.model.revolute_chain import supports
 from robots.motion.timeline import Timeline
 from robots.motion.trajectory import PlannedInstruction, Trajectory
 

@@ -18,10 +18,10 @@ import pytest
 
 import robots.model.chain_dynamics as chain_dynamics
 import robots.model.dynamics as dynamics
-from robots.model.chain_dynamics import RevoluteChain, chain_rnea, revolute_chain
-from robots.model.chain_kinematics import supports
+from robots.model.chain_dynamics import chain_rnea
 from robots.model.dynamics import _rnea_per_sample, inverse_dynamics, rnea_torque_nm
 from robots.model.registry import available_tools, registered_robots
+from robots.model.revolute_chain import RevoluteChain, revolute_chain, supports
 from robots.model.robot import cached_robot
 from robots.model.tool import Tool
 from robots.rapid.program import Frame, ToolData
@@ -119,7 +119,7 @@ def test_a_dropped_term_is_seen(monkeypatch, rng):
     want = _rnea_per_sample(robot.pin_model, q, qd, qdd)
     chain = RevoluteChain.of(robot.pin_model)
     assert _worst(robot, chain_rnea(chain, q, qd, qdd), want) <= TOL
-    monkeypatch.setattr(chain_dynamics, "_cross", lambda a, b: (0.0 * a[0], 0.0 * a[1], 0.0 * a[2]))
+    monkeypatch.setattr(chain_dynamics, "cross", lambda a, b: (0.0 * a[0], 0.0 * a[1], 0.0 * a[2]))
     assert _worst(robot, chain_rnea(chain, q, qd, qdd), want) > 1e6 * TOL
 
 

@@ -6,8 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from robots.model.chain_kinematics import point_kinematics, supports
+from robots.model.chain_kinematics import point_kinematics
 from robots.model.registry import registered_robots
+from robots.model.revolute_chain import supports
 from robots.model.robot import cached_robot
 from robots.motion.sampling import _tcp_kinematics_per_sample, tcp_kinematics
 
