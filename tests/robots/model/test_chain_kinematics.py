@@ -48,6 +48,16 @@ def test_equals_pinocchio_sample_by_sample(name):
     _close(got, want)
 
 
+def test_every_frame_of_a_robot():
+    # frames on the base (no joint to go through), on every link and on the flange
+    robot = cached_robot("ur5")
+    model = robot.pin_model
+    q, qd, qdd, offset = _states(40, seed=6)
+    for frame in range(model.nframes):
+        got = point_kinematics(model, frame, q, qd, qdd, offset)
+        _close(got, _tcp_kinematics_per_sample(model, frame, q, qd, qdd, offset))
+
+
 def _unaligned_model(prismatic: bool = False) -> tuple[pin.Model, int]:
     """Four joints about skew axes (and optionally a prismatic one), with offsets and tilted
     placements: the general case of the recursion."""
