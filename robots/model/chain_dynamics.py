@@ -55,11 +55,11 @@ def chain_rnea(chain: RevoluteChain, q, qd, qdd) -> np.ndarray:
     i_w = np.matmul(i_o, omega)
     moment = np.matmul(i_o, alpha) + np.matmul(h_x, acc)
     moment += np.stack(cross(omega.transpose(1, 0, 2), i_w.transpose(1, 0, 2)), axis=1)
-    tau = np.empty_like(q)
+    tau = np.empty(q.shape[::-1])  # (n_samples, nq), rows contiguous as the callers expect
     for k in range(len(chain.joints) - 1, -1, -1):
         joint = chain.joints[k]
         i = joint.q_index
-        tau[i] = moment[k, 2]
+        tau[:, i] = moment[k, 2]
         p = joint.parent
         if p < 0:
             continue
@@ -72,5 +72,5 @@ def chain_rnea(chain: RevoluteChain, q, qd, qdd) -> np.ndarray:
         for j in range(3):
             force[p, j] += f_up[j]
             moment[p, j] += n_up[j] + t_f[j]
-    tau += chain.armature_kgm2[:, None] * qdd
-    return tau.T
+    tau += qdd.T * chain.armature_kgm2
+    return tau
