@@ -2,9 +2,9 @@
 
 The bar is 1e-10 of each joint's torque scale N·τ_m,max: the two recursions add the same
 terms in a different order (Pinocchio in 6-D spatial algebra, chain_rnea in 3-vectors about
-the joint origins), so they differ by round-off, ~1e-15 of the largest term; a missing term
-of the dynamics (a Coriolis, gyroscopic or gravity term) shows at 1e-3 or more of the scale
-on these states (``test_a_dropped_term_is_seen``).
+the joint origins), so they differ by round-off (seen: ≤ 5.1e-16 of the scale); a missing
+term of the dynamics shows far above it: without the gyroscopic term ω × (I_O·ω) the IRB 6640's
+torques on these states are off by 0.11 of the scale (``test_a_dropped_term_is_seen``).
 """
 
 from __future__ import annotations
