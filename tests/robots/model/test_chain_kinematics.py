@@ -6,8 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from robots.model.chain_kinematics import point_kinematics, supports
+from robots.model.chain_kinematics import point_kinematics
 from robots.model.registry import registered_robots
+from robots.model.revolute_chain import supports
 from robots.model.robot import cached_robot
 from robots.motion.sampling import _tcp_kinematics_per_sample, tcp_kinematics
 
@@ -45,6 +46,16 @@ def test_equals_pinocchio_sample_by_sample(name):
     got = point_kinematics(robot.pin_model, robot.flange_frame_id, q, qd, qdd, offset[0])
     want = _tcp_kinematics_per_sample(robot.pin_model, robot.flange_frame_id, q, qd, qdd, offset[0])
     _close(got, want)
+
+
+def test_every_frame_of_a_robot():
+    # frames on the base (no joint to go through), on every link and on the flange
+    robot = cached_robot("ur5")
+    model = robot.pin_model
+    q, qd, qdd, offset = _states(40, seed=6)
+    for frame in range(model.nframes):
+        got = point_kinematics(model, frame, q, qd, qdd, offset)
+        _close(got, _tcp_kinematics_per_sample(model, frame, q, qd, qdd, offset))
 
 
 def _unaligned_model(prismatic: bool = False) -> tuple[pin.Model, int]:
