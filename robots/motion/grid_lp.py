@@ -39,7 +39,7 @@ import numpy as np
 # for the warm start; not the highspy package, whose libhighs clashes with the HiGHS inside
 # OR-Tools (loaded first, it made OR-Tools' CP-SAT fail to import)
 from scipy.optimize._highspy import _core as highspy
-from scipy.sparse import coo_matrix
+from scipy.sparse import csr_matrix
 
 from robots.errors import MotionError
 
@@ -89,25 +89,29 @@ class GridLP:
         dl = np.diff(s)
         nx = n + 1
         self.n, self.nx, self.from_rest, self.x_top = n, nx, from_rest, x_top
-        rows, cols, vals, lo, hi = [], [], [], [], []
+        cols, vals, width, lo, hi = [], [], [], [], []
         count = 0
 
         def add(entries, lower, upper):
-            """Rows (one per joint or one scalar): entries [(column (k,), coefficient (k, m))]."""
+            """Rows (one per joint or one scalar): entries [(column (k,), coefficient (k, m))]
+            in the order of their columns, so that the rows' entries are those of a CSR matrix
+            with sorted indices."""
             nonlocal count
             lower = np.atleast_1d(np.asarray(lower, float))
             m = lower.shape[-1]
             k = lower.size // m
-            r = count + np.arange(k * m).reshape(k, m)
-            for col, coef in entries:
-                col = np.broadcast_to(np.asarray(col)[..., None] if np.ndim(col) else col, (k, m))
-                rows.append(r.ravel())
-                cols.append(col.ravel())
-                vals.append(np.broadcast_to(coef, (k, m)).ravel())
+            col = np.empty((k, m, len(entries)), np.int32)
+            val = np.empty((k, m, len(entries)))
+            for e, (c, coef) in enumerate(entries):
+                col[:, :, e] = np.asarray(c)[:, None] if np.ndim(c) else c
+                val[:, :, e] = coef
+            cols.append(col.ravel())
+            vals.append(val.ravel())
+            width.append(np.full(k * m, len(entries)))
             lo.append(lower.ravel())
             hi.append(np.broadcast_to(upper, (k, m)).ravel())
             count += k * m
-            return r.ravel()
+            return np.arange(count - k * m, count)
 
         X, U = 0, nx
         # the row blocks' first rows and sizes, for the start basis of :meth:`start_from`
@@ -118,7 +122,7 @@ class GridLP:
             # 0 at many nodes; this one does so rarely, and grid_law fills those single nodes)
             i = np.arange(n)
             z = np.zeros((n, 1))
-            add([(X + i + 1, 1.0), (X + i, -1.0), (U + i, -2.0 * dl[:, None])], z, z)
+            add([(X + i, -1.0), (X + i + 1, 1.0), (U + i, -2.0 * dl[:, None])], z, z)
             self.n_equalities = count
         else:
             add([(U + 0, 1.0)], [0.0], [0.0])
@@ -127,8 +131,8 @@ class GridLP:
             z = np.zeros((len(i), 1))
             add(
                 [
-                    (X + i + 1, 1.0),
                     (X + i, -1.0),
+                    (X + i + 1, 1.0),
                     (U + i, -dl[i][:, None]),
                     (U + i + 1, -dl[i][:, None]),
                 ],
@@ -180,7 +184,7 @@ class GridLP:
                 ones = np.ones((len(gi), 1))
                 jerk_rows.append(
                     add(
-                        [(U + gi, c_lo), (U + gi + 1, c_hi), (X + e, d3[e])],
+                        [(X + e, d3[e]), (U + gi, c_lo), (U + gi + 1, c_hi)],
                         -inf * ones,
                         inf * ones,
                     )
@@ -189,11 +193,11 @@ class GridLP:
             if from_rest:  # pure jerk phase: w = u_1/(3Δ_0); at s_0 only q′·J, J = σ_1·u_1/(3Δ_0)
                 c = 1.0 / (3.0 * dl[0])
                 jerk_rows.append(add([(U + 1, d1[0] * c)], -inf, inf))
-                jerk_rows.append(add([(U + 1, d1[1] * c + 3.0 * d2[1]), (X + 1, d3[1])], -inf, inf))
+                jerk_rows.append(add([(X + 1, d3[1]), (U + 1, d1[1] * c + 3.0 * d2[1])], -inf, inf))
                 sigma_at += [np.full(dof, 1), np.full(dof, 1)]
             c = 1.0 / (3.0 * dl[-1])  # pure jerk phase to rest: w = −u_{n−1}/(3Δ)
             m = n - 1
-            jerk_rows.append(add([(U + m, -d1[m] * c + 3.0 * d2[m]), (X + m, d3[m])], -inf, inf))
+            jerk_rows.append(add([(X + m, d3[m]), (U + m, -d1[m] * c + 3.0 * d2[m])], -inf, inf))
             jerk_rows.append(add([(U + m, -d1[n] * c)], -inf, inf))
             sigma_at += [np.full(dof, m), np.full(dof, m)]
             self.jerk_rows = np.concatenate(jerk_rows).astype(np.int32)
@@ -202,10 +206,16 @@ class GridLP:
         self.weight = np.r_[dl, 0.0] + np.r_[0.0, dl]
 
         n_var = 2 * nx
-        a = coo_matrix(
-            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-            shape=(count, n_var),
-        ).tocsc()
+        # the matrix by rows (CSR with sorted indices: each block's entries in column order)
+        # and by columns (CSC, rows ascending in each column: the entries sorted stably by
+        # column), built from the blocks' arrays directly (the same two matrices as SciPy's
+        # COO → CSC → CSR conversions, ~0.5 ms less per LP)
+        width = np.concatenate(width)
+        row_ptr = np.r_[0, np.cumsum(width)]
+        row_col, row_val = np.concatenate(cols), np.concatenate(vals)
+        order = np.argsort(row_col.astype(np.int16 if n_var < 2**15 else np.int32), kind="stable")
+        col_ptr = np.r_[0, np.cumsum(np.bincount(row_col, minlength=n_var))].astype(np.int32)
+        col_row = np.repeat(np.arange(count, dtype=np.int32), width)[order]
         h = highspy._Highs()
         h.setOptionValue("output_flag", False)
         h.setOptionValue("threads", 1)
@@ -223,11 +233,11 @@ class GridLP:
         self.row_upper = np.minimum(np.concatenate(hi), highspy.kHighsInf)
         # HiGHS solves the jerk LP with each row scaled by the power of 2 that puts its
         # largest coefficient in [1, 2), and without scaling of its own (module docstring)
-        self.row_scale = np.ones(count) if second_order else _row_scale(a.tocsr())
+        self.row_scale = np.ones(count) if second_order else _row_scale(row_ptr, row_val)
         if not second_order:
             h.setOptionValue("simplex_scale_strategy", 0)
-        data = a.data * self.row_scale[a.indices]
-        self.matrix = (a.indptr.astype(np.int32), a.indices.astype(np.int32), data)
+        data = row_val[order] * self.row_scale[col_row]
+        self.matrix = (col_ptr, col_row, data)
         self.basis = None  # the basis the next pass starts from (None: HiGHS's slack basis)
         self.highs = h
         # lazy rows (:meth:`solve`): the rows HiGHS holds (None: all) and their matrix; the
@@ -237,9 +247,14 @@ class GridLP:
         if second_order:  # the jerk LP is passed by each pass (solve), this one once here
             self._pass_model()
         else:
-            self.lazy_rows = np.flatnonzero(self.row_lower < self.row_upper)
-            self.lazy_matrix = a.tocsr()[self.lazy_rows]
-            self.column_of = np.repeat(np.arange(n_var), np.diff(a.indptr))
+            lazy = self.row_lower < self.row_upper
+            self.lazy_rows = np.flatnonzero(lazy)
+            entry = np.repeat(lazy, width)
+            self.lazy_matrix = csr_matrix(
+                (row_val[entry], row_col[entry], np.r_[0, np.cumsum(width[lazy])]),
+                shape=(len(self.lazy_rows), n_var),
+            )
+            self.column_of = np.repeat(np.arange(n_var), np.diff(col_ptr))
             self.dof = dof
             self.jerk_pos = np.searchsorted(self.lazy_rows, self.jerk_rows)
             self.jerk_joint = np.arange(len(self.jerk_rows)) % dof
@@ -440,11 +455,11 @@ class GridLP:
         )
 
 
-def _row_scale(a) -> np.ndarray:
-    """Per row of ``a`` (CSR) the power of 2 that puts its largest |coefficient| in [1, 2)
-    (1 for a row without a nonzero one)."""
-    top = np.zeros(a.shape[0])
-    filled = np.diff(a.indptr) > 0
-    top[filled] = np.maximum.reduceat(np.abs(a.data), a.indptr[:-1][filled])
+def _row_scale(row_ptr, value) -> np.ndarray:
+    """Per row of a CSR matrix (its row pointers and values) the power of 2 that puts its
+    largest |coefficient| in [1, 2) (1 for a row without a nonzero one)."""
+    top = np.zeros(len(row_ptr) - 1)
+    filled = np.diff(row_ptr) > 0
+    top[filled] = np.maximum.reduceat(np.abs(value), row_ptr[:-1][filled])
     with np.errstate(divide="ignore"):
         return np.where(top > 0.0, np.exp2(-np.floor(np.log2(top))), 1.0)
