@@ -14,15 +14,19 @@ R4 laws (these rows: 420) and was computed again by every pass (grid_law ~9 % le
 without any scaling the passes stalled (laws up to 34 % slower).
 
 Lazy rows: HiGHS's cost of a pass grows with the LP's rows (~4000 on R4, ~75 % jerk rows, of
-which ~7 % bind), not only with its iterations: ~1.3 ms a pass with none. The first jerk
-pass holds every row; the later ones hold the equality rows, the inequality rows whose value
-on the last optimum is beyond LAZY_SHARE of a bound (and those its basis holds at a bound),
-and the jerk rows within LAZY_REACH nodes of such a jerk row of the same joint (16–36 % of
-the rows, 26 % on average). An optimum that keeps every row it does not hold is the whole
-LP's optimum (a relaxation's optimum that is feasible); one that breaks some adds them (and
-those then near a bound) and the pass is solved again from its basis (9 of 200 such passes
-on R4). On the 40 replayed R4 laws grid_law took ~9 % less CPU than with the row scaling
-alone (with both, HiGHS's run() time a law −38 % and grid_law's CPU −17 % against neither;
+which ~7 % bind), not only with its iterations: ~1.3 ms a pass with none. Each pass holds the
+equality rows and some of the inequality rows. An optimum that keeps every row it does not
+hold is the whole LP's optimum (a relaxation's optimum that is feasible); one that breaks some
+adds them (and those then near a bound) and the pass is solved again from its basis. The
+first jerk pass holds the rows near a bound on a guess of its law, the one that follows its σ
+exactly (:meth:`GridLP._guess`: 50–80 % of the rows; HiGHS's run() time −10 % and grid_law's
+CPU −6.5 % against holding every row, on Station A's 47 laws, durations within 3.5e-12); the
+later ones hold the inequality rows whose value on the first pass's optimum is beyond
+LAZY_SHARE of a bound (and those its basis holds at a bound), and the jerk rows within
+LAZY_REACH nodes of such a jerk row of the same joint (16–36 % of the rows, 26 % on average),
+and those that joined since (9 of 200 later passes on R4 were solved again). On the 40
+replayed R4 laws the later passes' lazy rows took ~9 % less CPU than the row scaling alone
+(with both, HiGHS's run() time a law −38 % and grid_law's CPU −17 % against neither;
 durations within 1.8e-7).
 
 The retry's outer approximation of the time (:meth:`GridLP._add_outer_time`) adds its columns
@@ -32,6 +36,7 @@ and rows to the LP HiGHS holds for that pass only.
 from __future__ import annotations
 
 import math
+from operator import itemgetter
 
 import numpy as np
 
@@ -52,6 +57,11 @@ from robots.errors import MotionError
 LAZY_SHARE = 0.5
 LAZY_REACH = 2
 LAZY_TOL = 1e-9
+#: The first jerk pass holds the jerk rows this many nodes along a joint from one near a bound
+#: on its guess (:meth:`GridLP._guess`) [1] (choice, on R1's and R4's 24 laws, one replay
+#: each: with 20 and 25 as many runs a law as with every row held, 7.52, with 15 7.83, with
+#: 10 8.61; HiGHS's run() time −17 %, −9 %, −10 %, −4 % against every row held)
+GUESS_REACH = 20
 #: HiGHS's basis statuses in the order of their codes (int8 arrays of statuses index it)
 _STATUS = np.array(list(highspy.HighsBasisStatus.__members__.values())[:4], dtype=object)
 _LOWER, _BASIC, _UPPER, _ZERO = (int(v) for v in _STATUS)
@@ -89,6 +99,7 @@ class GridLP:
         dl = np.diff(s)
         nx = n + 1
         self.n, self.nx, self.from_rest, self.x_top = n, nx, from_rest, x_top
+        self.s = s
         cols, vals, width, lo, hi = [], [], [], [], []
         count = 0
 
@@ -239,10 +250,13 @@ class GridLP:
         data = row_val[order] * self.row_scale[col_row]
         self.matrix = (col_ptr, col_row, data)
         self.basis = None  # the basis the next pass starts from (None: HiGHS's slack basis)
+        self.start = None  # start_from's statuses, for the rows the first jerk pass holds
         self.highs = h
         # lazy rows (:meth:`solve`): the rows HiGHS holds (None: all) and their matrix; the
-        # inequality rows (by rows, for their values), and which of them the passes hold
+        # inequality rows (by rows, for their values), which of them the passes hold, and
+        # whether a pass has reached the whole LP's optimum yet
         self.rows = self.held = None
+        self.settled = False
         self.sub = self.matrix
         if second_order:  # the jerk LP is passed by each pass (solve), this one once here
             self._pass_model()
@@ -294,12 +308,12 @@ class GridLP:
         basic, lower = highspy.HighsBasisStatus.kBasic, highspy.HighsBasisStatus.kLower
         n_slack = len(self.row_lower) - self.node_row0 - self.n_node_rows
         node = list(b2.row_status)[second.node_row0 : second.node_row0 + second.n_node_rows]
-        basis = highspy.HighsBasis()
-        basis.col_status = list(b2.col_status)
-        basis.row_status = [lower] * self.n_equalities + [basic] * self.n_caps + node
-        basis.row_status += [basic] * n_slack
-        basis.alien = True
-        self.basis = basis
+        row = [lower] * self.n_equalities + [basic] * self.n_caps + node + [basic] * n_slack
+        # (the basis is made in :meth:`solve`, on the rows the first pass holds; those it
+        # holds at a bound, node rows only, are among them)
+        at_bound = np.zeros(len(row), bool)
+        at_bound[self.node_row0 : self.node_row0 + len(node)] = [v != basic for v in node]
+        self.start = (list(b2.col_status), row, at_bound)
 
     def solve(self, sigma: np.ndarray | None, outer: bool = False):
         """(x, u) of the pass with upper speed bounds σ at the nodes (None: the second-order
@@ -319,6 +333,15 @@ class GridLP:
             bound = np.minimum(bound, highspy.kHighsInf)
             self.row_lower[self.jerk_rows] = -bound
             self.row_upper[self.jerk_rows] = bound
+            if self.held is None:
+                self._guess(x_upper)
+            if self.start is not None:  # the first pass after start_from
+                col, row, _ = self.start
+                basis = highspy.HighsBasis()
+                basis.col_status = col
+                basis.row_status = row if self.rows is None else list(itemgetter(*self.rows)(row))
+                basis.alien = True
+                self.basis, self.start = basis, None
             # the LP (the rows it holds) again, and the last basis: SciPy's bindings change
             # one row's bounds per call, ~1500 calls (~2 ms) a pass on Station A's R4, where
             # passing the LP and the basis costs ~0.2 ms and HiGHS's fresh factorisation of
@@ -342,36 +365,51 @@ class GridLP:
         if z is None:
             return None
         if sigma is not None:
-            # lazy rows: after a pass on the whole LP, the passes hold the inequality rows
-            # near a bound on its optimum (and those its basis holds at a bound); while an
-            # optimum breaks a row they do not hold, that row joins (with those near a bound)
-            # and the LP is solved again from its basis: the optimum that breaks none is the
-            # whole LP's optimum
+            # lazy rows: while an optimum breaks a row the pass does not hold, that row joins
+            # (with those near a bound) and the LP is solved again from its basis: the optimum
+            # that breaks none is the whole LP's optimum. Once the first pass has reached it,
+            # the passes hold the inequality rows near a bound on it (and those its basis
+            # holds at a bound), and from then on the rows only join
             act = self.lazy_matrix @ z
             lower, upper = self.row_lower[self.lazy_rows], self.row_upper[self.lazy_rows]
             excess = np.maximum(act - upper, lower - act) > LAZY_TOL * (1.0 + np.abs(act))
-            first = self.held is None
-            if first or np.any(excess & ~self.held):
-                held = self._near(act, lower, upper) | excess
-                self._hold(held if first else held | self.held, z, act, outer)
-                if not first:  # (the same costs and bounds again, the grown LP and basis)
-                    return self.solve(sigma, outer)
+            if self.held is not None and np.any(excess & ~self.held):
+                self._hold(self._near(act, lower, upper) | excess | self.held, z, act, outer)
+                return self.solve(sigma, outer)  # (the same costs and bounds, the grown LP)
+            if not self.settled:
+                self._hold(self._near(act, lower, upper) | excess, z, act, outer)
+                self.settled = True
         return np.maximum(z[:nx], 0.0), z[nx : 2 * nx]
 
-    def _near(self, act, lower, upper):
+    def _guess(self, x_upper) -> None:
+        """The rows the first jerk pass holds: the equality rows, the lazy rows near a bound
+        on the law that follows its σ exactly (x = min(x_top, σ²), u = x′/2 by finite
+        differences) and the jerk rows within GUESS_REACH nodes of such a jerk row, and those
+        the start basis holds at a bound (none without :meth:`start_from`). The guess's
+        jerk is large where σ bends; the optimum's jerk rows bind along the ramps that
+        start there, hence the reach."""
+        guess = np.r_[x_upper, 0.5 * np.gradient(x_upper, self.s)]
+        act = self.lazy_matrix @ guess
+        lower, upper = self.row_lower[self.lazy_rows], self.row_upper[self.lazy_rows]
+        held = self._near(act, lower, upper, GUESS_REACH)
+        if self.start is not None:
+            held |= self.start[2][self.lazy_rows]
+        self._hold_rows(held)
+
+    def _near(self, act, lower, upper, reach: int = LAZY_REACH):
         """The lazy rows whose activity ``act`` has come within LAZY_SHARE of a bound (lower ≤
         0 ≤ upper: beyond LAZY_SHARE·bound), and the jerk rows of the same joint within
-        LAZY_REACH nodes of a jerk row that has."""
+        ``reach`` nodes of a jerk row that has."""
         with np.errstate(invalid="ignore"):
             near = (act >= LAZY_SHARE * upper) | (act <= LAZY_SHARE * lower)
         at = near[self.jerk_pos]
         grid = np.zeros((self.nx, self.dof), bool)
         grid[self.sigma_at[at], self.jerk_joint[at]] = True
-        reach = grid.copy()
-        for d in range(1, LAZY_REACH + 1):
-            reach[d:] |= grid[:-d]
-            reach[:-d] |= grid[d:]
-        near[self.jerk_pos] |= reach[self.sigma_at, self.jerk_joint]
+        spread = grid.copy()
+        for d in range(1, reach + 1):
+            spread[d:] |= grid[:-d]
+            spread[:-d] |= grid[d:]
+        near[self.jerk_pos] |= spread[self.sigma_at, self.jerk_joint]
         return near
 
     def _hold(self, held, z, act, outer: bool) -> None:
@@ -393,24 +431,28 @@ class GridLP:
         row[now] = side[now]
         index = -1 - basic[basic < 0]
         row[now[index[index < len(now)]]] = _BASIC  # (the outer retry's rows come last)
-        self.held = held | (row[self.lazy_rows] != _BASIC)
-        keep = np.ones(n_row, bool)
-        keep[self.lazy_rows] = self.held
-        self.rows = np.flatnonzero(keep)
-        renumber = np.cumsum(keep) - 1
-        indptr, index, data = self.matrix
-        entry = keep[index]
-        count = np.bincount(self.column_of[entry], minlength=n_col)
-        self.sub = (
-            np.r_[0, np.cumsum(count)].astype(np.int32),
-            renumber[index[entry]].astype(np.int32),
-            data[entry],
-        )
+        self._hold_rows(held | (row[self.lazy_rows] != _BASIC))
         basis = highspy.HighsBasis()
         basis.col_status = _STATUS[col].tolist()
         basis.row_status = _STATUS[row[self.rows]].tolist()
         basis.alien = outer  # (the retry's columns and rows were dropped)
         self.basis = basis
+
+    def _hold_rows(self, held) -> None:
+        """From the next solve on, HiGHS holds the equality rows and the lazy rows ``held``:
+        their indices and their columns' entries (CSC)."""
+        keep = np.ones(len(self.row_lower), bool)
+        keep[self.lazy_rows] = held
+        self.held, self.rows = held, np.flatnonzero(keep)
+        renumber = np.cumsum(keep) - 1
+        indptr, index, data = self.matrix
+        entry = keep[index]
+        count = np.bincount(self.column_of[entry], minlength=len(self.col_cost))
+        self.sub = (
+            np.r_[0, np.cumsum(count)].astype(np.int32),
+            renumber[index[entry]].astype(np.int32),
+            data[entry],
+        )
 
     def _add_outer_time(self, x_root: np.ndarray) -> None:
         """Columns and rows that make the objective an outer approximation of the time

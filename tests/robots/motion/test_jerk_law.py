@@ -322,6 +322,7 @@ def test_first_pass_start_basis_reaches_the_slack_starts_optimum(monkeypatch, ro
         lp = build()
         if start:
             lp.start_from(second)
+        hold_every_row(lp)
         assert lp.solve(sigma) is not None
         info = lp.highs.getInfo()
         objective.append(info.objective_function_value)
@@ -362,12 +363,31 @@ def test_row_scaled_pass_reaches_highs_scaled_optimum(monkeypatch, robot, kin, v
     assert np.max(excess) <= 1e-6
 
 
+class CountedRuns:
+    """An LP's HiGHS object that keeps the number of rows of each run()."""
+
+    def __init__(self, highs):
+        self.highs, self.rows = highs, []
+
+    def __getattr__(self, name):
+        return getattr(self.highs, name)
+
+    def run(self):
+        self.rows.append(self.highs.getNumRow())
+        return self.highs.run()
+
+
+def hold_every_row(lp):
+    """Make a fresh LP's first pass hold every row, instead of those of its guess."""
+    lp._hold_rows(np.ones(len(lp.lazy_rows), bool))
+
+
 def whole_lp_objective(second, build, sigma):
-    """The optimal objective of one pass on the whole LP (a fresh LP's first pass holds every
-    row) from the second-order LP's basis."""
+    """The optimal objective of one pass on the whole LP from the second-order LP's basis."""
     lp = build()
     lp.start_from(second)
-    assert lp.solve(sigma) is not None and lp.rows is None or len(lp.rows) > 0
+    hold_every_row(lp)
+    assert lp.solve(sigma) is not None
     return lp.highs.getInfo().objective_function_value
 
 
@@ -387,6 +407,37 @@ def test_lazy_rows_passes_reach_the_whole_lps_optimum(monkeypatch, robot, kin, v
         assert objective == pytest.approx(whole_lp_objective(second, build, sigma), rel=1e-7)
         assert len(lp.rows) < 0.6 * len(lp.row_lower)
         sigma = np.minimum(cap, (1.0 + 0.3 * 0.5**k) * np.sqrt(x))
+
+
+@pytest.mark.parametrize("v_tcp", [0.5, 2.0])
+@pytest.mark.parametrize("reach", [grid_lp.GUESS_REACH, 0])
+def test_first_pass_on_its_guess_reaches_the_whole_lps_optimum(
+    monkeypatch, robot, kin, v_tcp, reach
+):
+    # The first jerk pass holds only the rows near a bound on its guess (the law that follows
+    # σ exactly), those within GUESS_REACH nodes along a joint, and those that its optimum
+    # then breaks: it ends at the whole LP's optimum (the objective to 1e-7 relative, HiGHS's
+    # tolerances as above; measured: 1.3e-9 and 2.3e-10, two optimal vertices apart by 3e-5
+    # of the largest x at v 0.5), from an LP of well under 90 % of the rows (measured: 50 %
+    # at v 0.5; 76 % at v 2.0, then 81 % in a second run). With no reach and only the rows
+    # at a bound on the guess (LAZY_SHARE 1) the guess misses rows that the optimum needs:
+    # the pass adds them and solves again (measured: 3 and 6 runs) to the same optimum.
+    monkeypatch.setattr(grid_lp, "GUESS_REACH", reach)
+    if reach == 0:
+        monkeypatch.setattr(grid_lp, "LAZY_SHARE", 1.0)
+    second, build, sigma = first_pass_lps(monkeypatch, robot, kin, v_tcp)
+    lp, whole = build(), build()
+    lp.highs = counted = CountedRuns(lp.highs)
+    for one in (lp, whole):
+        one.start_from(second)
+    hold_every_row(whole)
+    assert lp.solve(sigma) is not None and whole.solve(sigma) is not None
+    if reach:
+        assert counted.rows[0] < 0.9 * len(lp.row_lower)
+    else:
+        assert len(counted.rows) > 1  # rows joined: the pass was solved again
+    objective = [h.getInfo().objective_function_value for h in (counted, whole.highs)]
+    assert objective[0] == pytest.approx(objective[1], rel=1e-7)
 
 
 def test_pass_that_breaks_rows_it_does_not_hold_adds_them(monkeypatch, robot, kin):
