@@ -301,9 +301,10 @@ class GridLP:
         """Start the next solve from ``second``'s basis (the second-order LP on the same grid,
         solved): the columns' statuses and those of the node rows (both LPs hold the same
         node rows in the same order), the equality rows nonbasic, the speed cap and jerk rows
-        basic (slack). This LP has two more equality rows than ``second``, so the count of basic
-        variables is short (by two, or more where one of ``second``'s equality rows was basic):
-        HiGHS takes the basis as alien and completes it with slacks."""
+        basic (slack), on the rows that pass holds (:meth:`_guess`). This LP has two more
+        equality rows than ``second``, so the count of basic variables is short (by two, or
+        more where one of ``second``'s equality rows was basic): HiGHS takes the basis as
+        alien and completes it with slacks."""
         b2 = second.highs.getBasis()
         basic, lower = highspy.HighsBasisStatus.kBasic, highspy.HighsBasisStatus.kLower
         n_slack = len(self.row_lower) - self.node_row0 - self.n_node_rows
