@@ -14,15 +14,19 @@ R4 laws (these rows: 420) and was computed again by every pass (grid_law ~9 % le
 without any scaling the passes stalled (laws up to 34 % slower).
 
 Lazy rows: HiGHS's cost of a pass grows with the LP's rows (~4000 on R4, ~75 % jerk rows, of
-which ~7 % bind), not only with its iterations: ~1.3 ms a pass with none. The first jerk
-pass holds every row; the later ones hold the equality rows, the inequality rows whose value
-on the last optimum is beyond LAZY_SHARE of a bound (and those its basis holds at a bound),
-and the jerk rows within LAZY_REACH nodes of such a jerk row of the same joint (16–36 % of
-the rows, 26 % on average). An optimum that keeps every row it does not hold is the whole
-LP's optimum (a relaxation's optimum that is feasible); one that breaks some adds them (and
-those then near a bound) and the pass is solved again from its basis (9 of 200 such passes
-on R4). On the 40 replayed R4 laws grid_law took ~9 % less CPU than with the row scaling
-alone (with both, HiGHS's run() time a law −38 % and grid_law's CPU −17 % against neither;
+which ~7 % bind), not only with its iterations: ~1.3 ms a pass with none. Each pass holds the
+equality rows and some of the inequality rows. An optimum that keeps every row it does not
+hold is the whole LP's optimum (a relaxation's optimum that is feasible); one that breaks some
+adds them (and those then near a bound) and the pass is solved again from its basis. The
+first jerk pass holds the rows near a bound on a guess of its law, the one that follows its σ
+exactly (:meth:`GridLP._guess`: 50–80 % of the rows; HiGHS's run() time −10 % and grid_law's
+CPU −6.5 % against holding every row, on Station A's 47 laws, durations within 3.5e-12); the
+later ones hold the inequality rows whose value on the first pass's optimum is beyond
+LAZY_SHARE of a bound (and those its basis holds at a bound), and the jerk rows within
+LAZY_REACH nodes of such a jerk row of the same joint (16–36 % of the rows, 26 % on average),
+and those that joined since (9 of 200 later passes on R4 were solved again). On the 40
+replayed R4 laws the later passes' lazy rows took ~9 % less CPU than the row scaling alone
+(with both, HiGHS's run() time a law −38 % and grid_law's CPU −17 % against neither;
 durations within 1.8e-7).
 
 The retry's outer approximation of the time (:meth:`GridLP._add_outer_time`) adds its columns
@@ -32,6 +36,7 @@ and rows to the LP HiGHS holds for that pass only.
 from __future__ import annotations
 
 import math
+from operator import itemgetter
 
 import numpy as np
 
@@ -39,7 +44,7 @@ import numpy as np
 # for the warm start; not the highspy package, whose libhighs clashes with the HiGHS inside
 # OR-Tools (loaded first, it made OR-Tools' CP-SAT fail to import)
 from scipy.optimize._highspy import _core as highspy
-from scipy.sparse import coo_matrix
+from scipy.sparse import csr_matrix
 
 from robots.errors import MotionError
 
@@ -52,6 +57,11 @@ from robots.errors import MotionError
 LAZY_SHARE = 0.5
 LAZY_REACH = 2
 LAZY_TOL = 1e-9
+#: The first jerk pass holds the jerk rows this many nodes along a joint from one near a bound
+#: on its guess (:meth:`GridLP._guess`) [1] (choice, on R1's and R4's 24 laws, one replay
+#: each: with 20 and 25 as many runs a law as with every row held, 7.52, with 15 7.83, with
+#: 10 8.61; HiGHS's run() time −17 %, −9 %, −10 %, −4 % against every row held)
+GUESS_REACH = 20
 #: HiGHS's basis statuses in the order of their codes (int8 arrays of statuses index it)
 _STATUS = np.array(list(highspy.HighsBasisStatus.__members__.values())[:4], dtype=object)
 _LOWER, _BASIC, _UPPER, _ZERO = (int(v) for v in _STATUS)
@@ -89,25 +99,30 @@ class GridLP:
         dl = np.diff(s)
         nx = n + 1
         self.n, self.nx, self.from_rest, self.x_top = n, nx, from_rest, x_top
-        rows, cols, vals, lo, hi = [], [], [], [], []
+        self.s = s
+        cols, vals, width, lo, hi = [], [], [], [], []
         count = 0
 
         def add(entries, lower, upper):
-            """Rows (one per joint or one scalar): entries [(column (k,), coefficient (k, m))]."""
+            """Rows (one per joint or one scalar): entries [(column (k,), coefficient (k, m))]
+            in the order of their columns, so that the rows' entries are those of a CSR matrix
+            with sorted indices."""
             nonlocal count
             lower = np.atleast_1d(np.asarray(lower, float))
             m = lower.shape[-1]
             k = lower.size // m
-            r = count + np.arange(k * m).reshape(k, m)
-            for col, coef in entries:
-                col = np.broadcast_to(np.asarray(col)[..., None] if np.ndim(col) else col, (k, m))
-                rows.append(r.ravel())
-                cols.append(col.ravel())
-                vals.append(np.broadcast_to(coef, (k, m)).ravel())
+            col = np.empty((k, m, len(entries)), np.int32)
+            val = np.empty((k, m, len(entries)))
+            for e, (c, coef) in enumerate(entries):
+                col[:, :, e] = np.asarray(c)[:, None] if np.ndim(c) else c
+                val[:, :, e] = coef
+            cols.append(col.ravel())
+            vals.append(val.ravel())
+            width.append(np.full(k * m, len(entries)))
             lo.append(lower.ravel())
             hi.append(np.broadcast_to(upper, (k, m)).ravel())
             count += k * m
-            return r.ravel()
+            return np.arange(count - k * m, count)
 
         X, U = 0, nx
         # the row blocks' first rows and sizes, for the start basis of :meth:`start_from`
@@ -118,7 +133,7 @@ class GridLP:
             # 0 at many nodes; this one does so rarely, and grid_law fills those single nodes)
             i = np.arange(n)
             z = np.zeros((n, 1))
-            add([(X + i + 1, 1.0), (X + i, -1.0), (U + i, -2.0 * dl[:, None])], z, z)
+            add([(X + i, -1.0), (X + i + 1, 1.0), (U + i, -2.0 * dl[:, None])], z, z)
             self.n_equalities = count
         else:
             add([(U + 0, 1.0)], [0.0], [0.0])
@@ -127,8 +142,8 @@ class GridLP:
             z = np.zeros((len(i), 1))
             add(
                 [
-                    (X + i + 1, 1.0),
                     (X + i, -1.0),
+                    (X + i + 1, 1.0),
                     (U + i, -dl[i][:, None]),
                     (U + i + 1, -dl[i][:, None]),
                 ],
@@ -180,7 +195,7 @@ class GridLP:
                 ones = np.ones((len(gi), 1))
                 jerk_rows.append(
                     add(
-                        [(U + gi, c_lo), (U + gi + 1, c_hi), (X + e, d3[e])],
+                        [(X + e, d3[e]), (U + gi, c_lo), (U + gi + 1, c_hi)],
                         -inf * ones,
                         inf * ones,
                     )
@@ -189,11 +204,11 @@ class GridLP:
             if from_rest:  # pure jerk phase: w = u_1/(3Δ_0); at s_0 only q′·J, J = σ_1·u_1/(3Δ_0)
                 c = 1.0 / (3.0 * dl[0])
                 jerk_rows.append(add([(U + 1, d1[0] * c)], -inf, inf))
-                jerk_rows.append(add([(U + 1, d1[1] * c + 3.0 * d2[1]), (X + 1, d3[1])], -inf, inf))
+                jerk_rows.append(add([(X + 1, d3[1]), (U + 1, d1[1] * c + 3.0 * d2[1])], -inf, inf))
                 sigma_at += [np.full(dof, 1), np.full(dof, 1)]
             c = 1.0 / (3.0 * dl[-1])  # pure jerk phase to rest: w = −u_{n−1}/(3Δ)
             m = n - 1
-            jerk_rows.append(add([(U + m, -d1[m] * c + 3.0 * d2[m]), (X + m, d3[m])], -inf, inf))
+            jerk_rows.append(add([(X + m, d3[m]), (U + m, -d1[m] * c + 3.0 * d2[m])], -inf, inf))
             jerk_rows.append(add([(U + m, -d1[n] * c)], -inf, inf))
             sigma_at += [np.full(dof, m), np.full(dof, m)]
             self.jerk_rows = np.concatenate(jerk_rows).astype(np.int32)
@@ -202,10 +217,16 @@ class GridLP:
         self.weight = np.r_[dl, 0.0] + np.r_[0.0, dl]
 
         n_var = 2 * nx
-        a = coo_matrix(
-            (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-            shape=(count, n_var),
-        ).tocsc()
+        # the matrix by rows (CSR with sorted indices: each block's entries in column order)
+        # and by columns (CSC, rows ascending in each column: the entries sorted stably by
+        # column), built from the blocks' arrays directly (the same two matrices as SciPy's
+        # COO → CSC → CSR conversions, ~0.5 ms less per LP)
+        width = np.concatenate(width)
+        row_ptr = np.r_[0, np.cumsum(width)]
+        row_col, row_val = np.concatenate(cols), np.concatenate(vals)
+        order = np.argsort(row_col.astype(np.int16 if n_var < 2**15 else np.int32), kind="stable")
+        col_ptr = np.r_[0, np.cumsum(np.bincount(row_col, minlength=n_var))].astype(np.int32)
+        col_row = np.repeat(np.arange(count, dtype=np.int32), width)[order]
         h = highspy._Highs()
         h.setOptionValue("output_flag", False)
         h.setOptionValue("threads", 1)
@@ -223,23 +244,31 @@ class GridLP:
         self.row_upper = np.minimum(np.concatenate(hi), highspy.kHighsInf)
         # HiGHS solves the jerk LP with each row scaled by the power of 2 that puts its
         # largest coefficient in [1, 2), and without scaling of its own (module docstring)
-        self.row_scale = np.ones(count) if second_order else _row_scale(a.tocsr())
+        self.row_scale = np.ones(count) if second_order else _row_scale(row_ptr, row_val)
         if not second_order:
             h.setOptionValue("simplex_scale_strategy", 0)
-        data = a.data * self.row_scale[a.indices]
-        self.matrix = (a.indptr.astype(np.int32), a.indices.astype(np.int32), data)
+        data = row_val[order] * self.row_scale[col_row]
+        self.matrix = (col_ptr, col_row, data)
         self.basis = None  # the basis the next pass starts from (None: HiGHS's slack basis)
+        self.start = None  # start_from's statuses, for the rows the first jerk pass holds
         self.highs = h
         # lazy rows (:meth:`solve`): the rows HiGHS holds (None: all) and their matrix; the
-        # inequality rows (by rows, for their values), and which of them the passes hold
+        # inequality rows (by rows, for their values), which of them the passes hold, and
+        # whether a pass has reached the whole LP's optimum yet
         self.rows = self.held = None
+        self.settled = False
         self.sub = self.matrix
         if second_order:  # the jerk LP is passed by each pass (solve), this one once here
             self._pass_model()
         else:
-            self.lazy_rows = np.flatnonzero(self.row_lower < self.row_upper)
-            self.lazy_matrix = a.tocsr()[self.lazy_rows]
-            self.column_of = np.repeat(np.arange(n_var), np.diff(a.indptr))
+            lazy = self.row_lower < self.row_upper
+            self.lazy_rows = np.flatnonzero(lazy)
+            entry = np.repeat(lazy, width)
+            self.lazy_matrix = csr_matrix(
+                (row_val[entry], row_col[entry], np.r_[0, np.cumsum(width[lazy])]),
+                shape=(len(self.lazy_rows), n_var),
+            )
+            self.column_of = np.repeat(np.arange(n_var), np.diff(col_ptr))
             self.dof = dof
             self.jerk_pos = np.searchsorted(self.lazy_rows, self.jerk_rows)
             self.jerk_joint = np.arange(len(self.jerk_rows)) % dof
@@ -272,19 +301,20 @@ class GridLP:
         """Start the next solve from ``second``'s basis (the second-order LP on the same grid,
         solved): the columns' statuses and those of the node rows (both LPs hold the same
         node rows in the same order), the equality rows nonbasic, the speed cap and jerk rows
-        basic (slack). This LP has two more equality rows than ``second``, so the count of basic
-        variables is short (by two, or more where one of ``second``'s equality rows was basic):
-        HiGHS takes the basis as alien and completes it with slacks."""
+        basic (slack), on the rows that pass holds (:meth:`_guess`). This LP has two more
+        equality rows than ``second``, so the count of basic variables is short (by two, or
+        more where one of ``second``'s equality rows was basic): HiGHS takes the basis as
+        alien and completes it with slacks."""
         b2 = second.highs.getBasis()
         basic, lower = highspy.HighsBasisStatus.kBasic, highspy.HighsBasisStatus.kLower
         n_slack = len(self.row_lower) - self.node_row0 - self.n_node_rows
         node = list(b2.row_status)[second.node_row0 : second.node_row0 + second.n_node_rows]
-        basis = highspy.HighsBasis()
-        basis.col_status = list(b2.col_status)
-        basis.row_status = [lower] * self.n_equalities + [basic] * self.n_caps + node
-        basis.row_status += [basic] * n_slack
-        basis.alien = True
-        self.basis = basis
+        row = [lower] * self.n_equalities + [basic] * self.n_caps + node + [basic] * n_slack
+        # (the basis is made in :meth:`solve`, on the rows the first pass holds; those it
+        # holds at a bound, node rows only, are among them)
+        at_bound = np.zeros(len(row), bool)
+        at_bound[self.node_row0 : self.node_row0 + len(node)] = [v != basic for v in node]
+        self.start = (list(b2.col_status), row, at_bound)
 
     def solve(self, sigma: np.ndarray | None, outer: bool = False):
         """(x, u) of the pass with upper speed bounds σ at the nodes (None: the second-order
@@ -304,6 +334,15 @@ class GridLP:
             bound = np.minimum(bound, highspy.kHighsInf)
             self.row_lower[self.jerk_rows] = -bound
             self.row_upper[self.jerk_rows] = bound
+            if self.held is None:
+                self._guess(x_upper)
+            if self.start is not None:  # the first pass after start_from
+                col, row, _ = self.start
+                basis = highspy.HighsBasis()
+                basis.col_status = col
+                basis.row_status = row if self.rows is None else list(itemgetter(*self.rows)(row))
+                basis.alien = True
+                self.basis, self.start = basis, None
             # the LP (the rows it holds) again, and the last basis: SciPy's bindings change
             # one row's bounds per call, ~1500 calls (~2 ms) a pass on Station A's R4, where
             # passing the LP and the basis costs ~0.2 ms and HiGHS's fresh factorisation of
@@ -327,36 +366,51 @@ class GridLP:
         if z is None:
             return None
         if sigma is not None:
-            # lazy rows: after a pass on the whole LP, the passes hold the inequality rows
-            # near a bound on its optimum (and those its basis holds at a bound); while an
-            # optimum breaks a row they do not hold, that row joins (with those near a bound)
-            # and the LP is solved again from its basis: the optimum that breaks none is the
-            # whole LP's optimum
+            # lazy rows: while an optimum breaks a row the pass does not hold, that row joins
+            # (with those near a bound) and the LP is solved again from its basis: the optimum
+            # that breaks none is the whole LP's optimum. Once the first pass has reached it,
+            # the passes hold the inequality rows near a bound on it (and those its basis
+            # holds at a bound), and from then on the rows only join
             act = self.lazy_matrix @ z
             lower, upper = self.row_lower[self.lazy_rows], self.row_upper[self.lazy_rows]
             excess = np.maximum(act - upper, lower - act) > LAZY_TOL * (1.0 + np.abs(act))
-            first = self.held is None
-            if first or np.any(excess & ~self.held):
-                held = self._near(act, lower, upper) | excess
-                self._hold(held if first else held | self.held, z, act, outer)
-                if not first:  # (the same costs and bounds again, the grown LP and basis)
-                    return self.solve(sigma, outer)
+            if self.held is not None and np.any(excess & ~self.held):
+                self._hold(self._near(act, lower, upper) | excess | self.held, z, act, outer)
+                return self.solve(sigma, outer)  # (the same costs and bounds, the grown LP)
+            if not self.settled:
+                self._hold(self._near(act, lower, upper) | excess, z, act, outer)
+                self.settled = True
         return np.maximum(z[:nx], 0.0), z[nx : 2 * nx]
 
-    def _near(self, act, lower, upper):
+    def _guess(self, x_upper) -> None:
+        """The rows the first jerk pass holds: the equality rows, the lazy rows near a bound
+        on the law that follows its σ exactly (x = min(x_top, σ²), u = x′/2 by finite
+        differences) and the jerk rows within GUESS_REACH nodes of such a jerk row, and those
+        the start basis holds at a bound (none without :meth:`start_from`). The guess's
+        jerk is large where σ bends; the optimum's jerk rows bind along the ramps that
+        start there, hence the reach."""
+        guess = np.r_[x_upper, 0.5 * np.gradient(x_upper, self.s)]
+        act = self.lazy_matrix @ guess
+        lower, upper = self.row_lower[self.lazy_rows], self.row_upper[self.lazy_rows]
+        held = self._near(act, lower, upper, GUESS_REACH)
+        if self.start is not None:
+            held |= self.start[2][self.lazy_rows]
+        self._hold_rows(held)
+
+    def _near(self, act, lower, upper, reach: int = LAZY_REACH):
         """The lazy rows whose activity ``act`` has come within LAZY_SHARE of a bound (lower ≤
         0 ≤ upper: beyond LAZY_SHARE·bound), and the jerk rows of the same joint within
-        LAZY_REACH nodes of a jerk row that has."""
+        ``reach`` nodes of a jerk row that has."""
         with np.errstate(invalid="ignore"):
             near = (act >= LAZY_SHARE * upper) | (act <= LAZY_SHARE * lower)
         at = near[self.jerk_pos]
         grid = np.zeros((self.nx, self.dof), bool)
         grid[self.sigma_at[at], self.jerk_joint[at]] = True
-        reach = grid.copy()
-        for d in range(1, LAZY_REACH + 1):
-            reach[d:] |= grid[:-d]
-            reach[:-d] |= grid[d:]
-        near[self.jerk_pos] |= reach[self.sigma_at, self.jerk_joint]
+        spread = grid.copy()
+        for d in range(1, reach + 1):
+            spread[d:] |= grid[:-d]
+            spread[:-d] |= grid[d:]
+        near[self.jerk_pos] |= spread[self.sigma_at, self.jerk_joint]
         return near
 
     def _hold(self, held, z, act, outer: bool) -> None:
@@ -378,24 +432,28 @@ class GridLP:
         row[now] = side[now]
         index = -1 - basic[basic < 0]
         row[now[index[index < len(now)]]] = _BASIC  # (the outer retry's rows come last)
-        self.held = held | (row[self.lazy_rows] != _BASIC)
-        keep = np.ones(n_row, bool)
-        keep[self.lazy_rows] = self.held
-        self.rows = np.flatnonzero(keep)
-        renumber = np.cumsum(keep) - 1
-        indptr, index, data = self.matrix
-        entry = keep[index]
-        count = np.bincount(self.column_of[entry], minlength=n_col)
-        self.sub = (
-            np.r_[0, np.cumsum(count)].astype(np.int32),
-            renumber[index[entry]].astype(np.int32),
-            data[entry],
-        )
+        self._hold_rows(held | (row[self.lazy_rows] != _BASIC))
         basis = highspy.HighsBasis()
         basis.col_status = _STATUS[col].tolist()
         basis.row_status = _STATUS[row[self.rows]].tolist()
         basis.alien = outer  # (the retry's columns and rows were dropped)
         self.basis = basis
+
+    def _hold_rows(self, held) -> None:
+        """From the next solve on, HiGHS holds the equality rows and the lazy rows ``held``:
+        their indices and their columns' entries (CSC)."""
+        keep = np.ones(len(self.row_lower), bool)
+        keep[self.lazy_rows] = held
+        self.held, self.rows = held, np.flatnonzero(keep)
+        renumber = np.cumsum(keep) - 1
+        indptr, index, data = self.matrix
+        entry = keep[index]
+        count = np.bincount(self.column_of[entry], minlength=len(self.col_cost))
+        self.sub = (
+            np.r_[0, np.cumsum(count)].astype(np.int32),
+            renumber[index[entry]].astype(np.int32),
+            data[entry],
+        )
 
     def _add_outer_time(self, x_root: np.ndarray) -> None:
         """Columns and rows that make the objective an outer approximation of the time
@@ -440,11 +498,11 @@ class GridLP:
         )
 
 
-def _row_scale(a) -> np.ndarray:
-    """Per row of ``a`` (CSR) the power of 2 that puts its largest |coefficient| in [1, 2)
-    (1 for a row without a nonzero one)."""
-    top = np.zeros(a.shape[0])
-    filled = np.diff(a.indptr) > 0
-    top[filled] = np.maximum.reduceat(np.abs(a.data), a.indptr[:-1][filled])
+def _row_scale(row_ptr, value) -> np.ndarray:
+    """Per row of a CSR matrix (its row pointers and values) the power of 2 that puts its
+    largest |coefficient| in [1, 2) (1 for a row without a nonzero one)."""
+    top = np.zeros(len(row_ptr) - 1)
+    filled = np.diff(row_ptr) > 0
+    top[filled] = np.maximum.reduceat(np.abs(value), row_ptr[:-1][filled])
     with np.errstate(divide="ignore"):
         return np.where(top > 0.0, np.exp2(-np.floor(np.log2(top))), 1.0)
