@@ -215,31 +215,43 @@ class PipelineEvaluator:
         return rec.dataset_power_w("simulated")
 
     def run(self, planned: PlannedPoint, seed: int) -> dict[str, PointEnergy]:
-        from robots.energy.run import run_trajectory
+        from robots.energy.run import DC_SIDE_DATASETS, dc_side_run, run_trajectory
 
         deviations = None
         if any(d != "simulated" for d in self.datasets):
             deviations = _deviations(self.robot_ref, self.tool, self.true_robot_seed)
+        traj = planned.handle
         try:
+            if all(d in DC_SIDE_DATASETS for d in self.datasets):
+                # no supply chain: a point keeps energy, peak and standstill power only,
+                # which the DC-side sets take before the DC link (the same numbers)
+                points = dc_side_run(
+                    traj, self.robot, seed=seed, datasets=self.datasets, deviations=deviations
+                )
+                return {
+                    n: _point_energy(p.duration_s, p.energy_j, p.peak_power_w, p.power_w)
+                    for n, p in points.items()
+                }
             rec = run_trajectory(
-                planned.handle, self.robot, seed=seed, datasets=self.datasets, deviations=deviations
+                traj, self.robot, seed=seed, datasets=self.datasets, deviations=deviations
             )
         except RobotsError as e:
             raise SweepError(f"{planned.parameter} = {planned.value:.6g}: energy chain: {e}") from e
-        return {name: _point_energy(rec, name) for name in self.datasets}
+        out = {}
+        for name in self.datasets:
+            result, trace = rec.datasets[name], rec.dataset_power_w(name)
+            power = np.empty(0) if trace is None else trace[1]
+            out[name] = _point_energy(
+                result.duration_s, result.energy_j, result.peak_power_w, power
+            )
+        return out
 
 
-def _point_energy(rec, name: str) -> PointEnergy:
-    """One data set of a run as a sweep point: energy, peak and standstill power from the
-    trace that data set's energy is counted on (``RunRecord.dataset_power_w``)."""
-    result = rec.datasets[name]
-    trace = rec.dataset_power_w(name)
+def _point_energy(duration_s, energy_j, peak_power_w, power_w: np.ndarray) -> PointEnergy:
+    """One data set of a run as a sweep point: energy, peak and standstill power, the last from
+    the ends of the trace that data set's energy is counted on (``power_w``:
+    ``RunRecord.dataset_power_w``; NaN without one)."""
     standstill = float("nan")
-    if trace is not None and trace[1].size:
-        standstill = float(max(trace[1][0], trace[1][-1], 0.0))
-    return PointEnergy(
-        float(result.duration_s),
-        float(result.energy_j),
-        float(result.peak_power_w),
-        standstill,
-    )
+    if power_w.size:
+        standstill = float(max(power_w[0], power_w[-1], 0.0))
+    return PointEnergy(float(duration_s), float(energy_j), float(peak_power_w), standstill)

@@ -28,6 +28,7 @@ regenerated energy that was reused (recuperated = regenerated − bleeder).
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -53,12 +54,15 @@ __all__ = [
     "DATASETS",
     "ChainTrace",
     "DatasetResult",
+    "DC_SIDE_DATASETS",
     "DatasetRules",
+    "DcSidePoint",
     "RunError",
     "RunRecord",
     "StandstillMode",
     "StandstillPower",
     "idle_power_w",
+    "dc_side_run",
     "in_motion",
     "run_program",
     "run_trajectory",
@@ -67,6 +71,9 @@ __all__ = [
     "standstill_power",
     "torque_based_chain",
 ]
+
+#: The data sets taken on the DC side before each motor (:func:`dc_side_run`).
+DC_SIDE_DATASETS = ("simulated", "torque_based")
 
 #: a joint faster than this, or accelerating more than ``STANDSTILL_ACC``, is moving
 STANDSTILL_VEL_RAD_S = 1e-6
@@ -103,6 +110,12 @@ def _energy_j(w: np.ndarray, p: np.ndarray) -> float:
     return float(np.sum(w @ p))
 
 
+def _counted(w: np.ndarray, counted_power_w: np.ndarray) -> tuple[float, float]:
+    """A DC-side data set's energy [J] (trapezoid weights ``w``) and peak [W] from its counted
+    power (``DatasetRules.counted_power_w``)."""
+    return float(w @ counted_power_w), float(np.max(counted_power_w))
+
+
 def _chain_result(
     name: str,
     trajectory: Trajectory,
@@ -116,6 +129,7 @@ def _chain_result(
     d = chain.drive
     w = _trapezoid_weights(t)
     positive = rules.counted_power_w(d.dc_power_w)
+    counted_j, peak_w = _counted(w, positive)
     # what the clip leaves out: E − E_regen = ∫ Σ_i P_i dt under either rule
     regen = float(w @ positive) - _energy_j(w, d.dc_power_w)
     s = chain.supply
@@ -151,8 +165,8 @@ def _chain_result(
         )
     return DatasetResult(
         name=name,
-        energy_j=float(w @ positive),
-        peak_power_w=float(np.max(positive)),
+        energy_j=counted_j,
+        peak_power_w=peak_w,
         duration_s=trajectory.duration_s,
         recuperated_j=regen - bleeder,
         bleeder_j=bleeder,
@@ -180,7 +194,14 @@ def simulated_chain(
 ) -> tuple[ChainTrace, JointTorques]:
     """The `simulated` chain: nominal inverse dynamics → drives → supply."""
     torques = torques or inverse_dynamics(robot, trajectory.q, trajectory.qd, trajectory.qdd)
-    energised = _brakes_mask(trajectory, robot, rules or DatasetRules())
+    t, d, energised = _simulated_drive(robot, trajectory, rules or DatasetRules(), torques)
+    s = simulate_supply(robot.supply, t, d.dc_power_w, robot.drive.brake_power_w, energised)
+    return ChainTrace(t, d, s, energised), torques
+
+
+def _simulated_drive(robot, trajectory: Trajectory, rules: DatasetRules, torques: JointTorques):
+    """(t, drive power, energised) of the `simulated` chain, before the supply."""
+    energised = _brakes_mask(trajectory, robot, rules)
     d = drive_power(
         robot.drive,
         torques.total_nm,
@@ -189,17 +210,21 @@ def simulated_chain(
         gear_loss_w=torques.gear_power_w,
         energised=energised,
     )
-    s = simulate_supply(
-        robot.supply, trajectory.t, d.dc_power_w, robot.drive.brake_power_w, energised
-    )
-    return ChainTrace(trajectory.t, d, s, energised), torques
+    return trajectory.t, d, energised
 
 
 def torque_based_chain(
     robot, trajectory: Trajectory, plant: PlantResult, rules: DatasetRules | None = None
 ) -> ChainTrace:
     """The `torque_based` chain: the true robot's applied torques → drives → supply."""
-    energised_traj = _brakes_mask(trajectory, robot, rules or DatasetRules())
+    t, d, energised = _torque_based_drive(robot, trajectory, plant, rules or DatasetRules())
+    s = simulate_supply(robot.supply, t, d.dc_power_w, robot.drive.brake_power_w, energised)
+    return ChainTrace(t, d, s, energised)
+
+
+def _torque_based_drive(robot, trajectory: Trajectory, plant: PlantResult, rules: DatasetRules):
+    """(t, drive power, energised) of the `torque_based` chain, before the supply."""
+    energised_traj = _brakes_mask(trajectory, robot, rules)
     idx = np.clip(np.searchsorted(trajectory.t, plant.t_s - 1e-9), 0, trajectory.n_samples - 1)
     energised = energised_traj[idx]
     d = drive_power(
@@ -211,8 +236,7 @@ def torque_based_chain(
         winding_temperature_c=plant.deviations.joint_temperature_c,
         energised=energised,
     )
-    s = simulate_supply(robot.supply, plant.t_s, d.dc_power_w, robot.drive.brake_power_w, energised)
-    return ChainTrace(plant.t_s, d, s, energised)
+    return plant.t_s, d, energised
 
 
 @dataclass(frozen=True)
@@ -357,6 +381,80 @@ def _idle_energy_j(robot, chain: ChainTrace, rules: DatasetRules) -> float:
     return dc / robot.supply.rectifier_efficiency
 
 
+def _checked(trajectory: Trajectory, robot, datasets: tuple[str, ...], known: tuple[str, ...]):
+    """The robot a run of ``trajectory`` runs on (carrying the trajectory's load); RunError for
+    an unknown data set, a joint count that is not the robot's or non-uniform samples."""
+    unknown = [d for d in datasets if d not in known]
+    if unknown or not datasets:
+        raise RunError(
+            f"run: unknown data set {unknown[0] if unknown else '(none)'!r}; "
+            f"known: {', '.join(known)}"
+        )
+    if trajectory.n_joints != robot.dof:
+        raise RunError(
+            f"run: trajectory has {trajectory.n_joints} joints, robot {robot.name} has {robot.dof}"
+        )
+    if trajectory.tool is not None:  # the load the program's tooldata gives (robots.motion.load)
+        robot = robot.carrying(trajectory.tool)
+    dt = np.diff(trajectory.t)
+    if np.max(np.abs(dt - dt[0])) > 1e-9 * max(1.0, float(trajectory.t[-1])) or dt[0] <= 0:
+        raise RunError(
+            f"run: trajectory samples must be uniformly spaced; steps range "
+            f"{dt.min():.6g}..{dt.max():.6g} s"
+        )
+    return robot
+
+
+class DcSidePoint(NamedTuple):
+    """One DC-side data set of a run, as a sweep point needs it (:func:`dc_side_run`).
+
+    Attributes:
+        duration_s: the trajectory's duration [s].
+        energy_j, peak_power_w: the data set's energy [J] and peak [W], as
+            :func:`run_trajectory` reports them.
+        t_s, power_w: the counted power it is taken from (``RunRecord.dataset_power_w``)
+            [s, W]. Shape (n,) each.
+    """
+
+    duration_s: float
+    energy_j: float
+    peak_power_w: float
+    t_s: np.ndarray
+    power_w: np.ndarray
+
+
+def dc_side_run(
+    trajectory: Trajectory,
+    robot,
+    seed: int = 0,
+    datasets: tuple[str, ...] = DC_SIDE_DATASETS,
+    *,
+    deviations: PlantDeviations | None = None,
+    servo: ServoSettings | None = None,
+    rules: DatasetRules | None = None,
+) -> dict[str, DcSidePoint]:
+    """The DC-side data sets (``simulated``, ``torque_based``) of :func:`run_trajectory` alone:
+    the same torques, plant and drive model, the same numbers to the bit, without the supply
+    chain (DC link at 10 kHz, AC input, breakdown, bleeder) that only the ``measured`` set and
+    a run's breakdown need (a sweep point keeps energy, peak and standstill power only)."""
+    robot = _checked(trajectory, robot, datasets, DC_SIDE_DATASETS)
+    rules = rules or DatasetRules()
+    torques = inverse_dynamics(robot, trajectory.q, trajectory.qd, trajectory.qdd)
+    drives = {}
+    if "simulated" in datasets:
+        drives["simulated"] = _simulated_drive(robot, trajectory, rules, torques)
+    if "torque_based" in datasets:
+        deviations = deviations or PlantDeviations.sample(robot, seed)
+        plant = simulate_plant(robot, trajectory, torques.total_nm, deviations, servo)
+        drives["torque_based"] = _torque_based_drive(robot, trajectory, plant, rules)
+    out = {}
+    for name, (t, d, _) in drives.items():
+        power = rules.counted_power_w(d.dc_power_w)
+        energy, peak = _counted(_trapezoid_weights(t), power)
+        out[name] = DcSidePoint(trajectory.duration_s, energy, peak, np.asarray(t, float), power)
+    return out
+
+
 def run_trajectory(
     trajectory: Trajectory,
     robot,
@@ -385,27 +483,10 @@ def run_trajectory(
     Returns:
         The run record.
     """
-    # Over 100 lines on purpose: the argument checks, then one run's stages in the order the
-    # energy flows (nominal chain, true-robot plant, supply, analyser), each a call; split up,
-    # the stages would pass the same dozen locals back and forth.
-    unknown = [d for d in datasets if d not in DATASETS]
-    if unknown or not datasets:
-        raise RunError(
-            f"run: unknown data set {unknown[0] if unknown else '(none)'!r}; "
-            f"known: {', '.join(DATASETS)}"
-        )
-    if trajectory.n_joints != robot.dof:
-        raise RunError(
-            f"run: trajectory has {trajectory.n_joints} joints, robot {robot.name} has {robot.dof}"
-        )
-    if trajectory.tool is not None:  # the load the program's tooldata gives (robots.motion.load)
-        robot = robot.carrying(trajectory.tool)
-    dt = np.diff(trajectory.t)
-    if np.max(np.abs(dt - dt[0])) > 1e-9 * max(1.0, float(trajectory.t[-1])) or dt[0] <= 0:
-        raise RunError(
-            f"run: trajectory samples must be uniformly spaced; steps range "
-            f"{dt.min():.6g}..{dt.max():.6g} s"
-        )
+    # One run's stages in the order the energy flows (nominal chain, true-robot plant,
+    # supply, analyser), each a call; split up, the stages would pass the same dozen locals
+    # back and forth.
+    robot = _checked(trajectory, robot, datasets, DATASETS)
     rules = rules or DatasetRules()
     results: dict[str, DatasetResult] = {}
     chains: dict[str, ChainTrace] = {}

@@ -162,3 +162,20 @@ def test_prepared_starts_are_where_the_whole_cycle_stands(pipeline):
     for op, c in zip(ops, ctx, strict=True):
         k = int(np.argmin(np.abs(t - starts[op.instruction_indices[0]])))
         assert np.max(np.abs(np.asarray(traj.q)[k] - c)) < 1e-6, op.operation_id
+
+
+def test_dc_side_points_equal_the_whole_runs(pipeline):
+    """A point of the DC-side sets alone (no supply chain, robots.energy.run.dc_side_run) has
+    the numbers of the same point run with the measured set (the whole run_trajectory): the
+    same doubles, standstill power included."""
+    from sigfit.pipeline import PipelineEvaluator
+
+    _, ops, _, ctx = pipeline
+    dc = PipelineEvaluator("irb6640", datasets=("simulated", "torque_based"))
+    whole = PipelineEvaluator("irb6640")  # + measured: the supply and the analyser run too
+    for value in (2.5, 0.8):
+        point = dc.plan(ops[1], ctx[1], "v_tcp", value)
+        a, b = dc.run(point, seed=5), whole.run(point, seed=5)
+        assert set(b) == {"simulated", "torque_based", "measured"}
+        for name in ("simulated", "torque_based"):
+            assert a[name] == b[name]

@@ -15,6 +15,7 @@ from robots.energy.record import BREAKDOWN_TERMS
 from robots.energy.rules import DatasetRules
 from robots.energy.run import (
     RunError,
+    dc_side_run,
     idle_power_w,
     in_motion,
     run_trajectory,
@@ -111,6 +112,33 @@ def test_dc_side_energy_definition(fast):
         assert ds.energy_j > net  # the fast move regenerates: the negative parts are left out
         assert abs(ds.recuperated_j - (ds.regenerated_j - ds.bleeder_j)) < 1e-9
         assert ds.peak_power_w >= ds.energy_j / ds.duration_s
+
+
+@pytest.mark.parametrize(
+    "rules",
+    [
+        DatasetRules(),
+        DatasetRules(negative_power_clip="per_axis"),
+        DatasetRules(brake_engage_after_s=0.05),
+    ],
+)
+def test_dc_side_run_is_run_trajectory_without_the_supply(robot, fast, rules):
+    # the same torques, plant and drive model: every number the same double (no tolerance),
+    # under each clip rule and brake rule (the brakes change the drives' energised samples)
+    traj = fast.trajectory
+    full = run_trajectory(traj, robot, seed=3, rules=rules)
+    for datasets in (("simulated",), ("torque_based",), ("simulated", "torque_based")):
+        points = dc_side_run(traj, robot, seed=3, datasets=datasets, rules=rules)
+        assert sorted(points) == sorted(datasets)
+        for name, point in points.items():
+            ds = full.datasets[name]
+            t, power = full.dataset_power_w(name)
+            assert point.energy_j == ds.energy_j
+            assert point.peak_power_w == ds.peak_power_w
+            assert point.duration_s == ds.duration_s
+            assert np.array_equal(point.t_s, t) and np.array_equal(point.power_w, power)
+    with pytest.raises(RunError, match="measured"):
+        dc_side_run(traj, robot, datasets=("measured",))
 
 
 @pytest.mark.parametrize("rules", [DatasetRules(), DatasetRules.servo_holding()])
