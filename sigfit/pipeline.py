@@ -191,10 +191,14 @@ class PipelineEvaluator:
     def plan(
         self, operation: Operation, context: object, parameter: str, value: float
     ) -> PlannedPoint:
+        from robots.energy.run import DC_SIDE_DATASETS
         from robots.motion.sampling import sample_timeline
 
         robot, kin, tl, state = self._timeline(operation, context, parameter, value)
-        traj = replace(sample_timeline(kin, robot, tl, self.sample_rate_hz, state), tool=robot.tool)
+        # the DC-side sets' energy needs the joints only (run's dc_side_run): no TCP samples
+        tcp = any(d not in DC_SIDE_DATASETS for d in self.datasets)
+        traj = sample_timeline(kin, robot, tl, self.sample_rate_hz, state, tcp=tcp)
+        traj = replace(traj, tool=robot.tool)
         return PlannedPoint(parameter, float(value), traj.duration_s, traj)
 
     def _timeline(self, operation: Operation, context: object, parameter: str, value: float):
@@ -206,13 +210,13 @@ class PipelineEvaluator:
     def planned_power_w(self, planned: PlannedPoint) -> tuple[np.ndarray, np.ndarray]:
         """(t [s], power [W]) of a planned point as the ``simulated`` data set counts it (the
         planned power a measured log is aligned to, :mod:`sigfit.measured`)."""
-        from robots.energy.run import run_trajectory
+        from robots.energy.run import dc_side_run
 
         try:
-            rec = run_trajectory(planned.handle, self.robot, datasets=("simulated",))
+            point = dc_side_run(planned.handle, self.robot, datasets=("simulated",))["simulated"]
         except RobotsError as e:
             raise SweepError(f"{planned.parameter} = {planned.value:.6g}: energy chain: {e}") from e
-        return rec.dataset_power_w("simulated")
+        return point.t_s, point.power_w
 
     def run(self, planned: PlannedPoint, seed: int) -> dict[str, PointEnergy]:
         from robots.energy.run import DC_SIDE_DATASETS, dc_side_run, run_trajectory

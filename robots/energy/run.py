@@ -487,6 +487,8 @@ def run_trajectory(
     # supply, analyser), each a call; split up, the stages would pass the same dozen locals
     # back and forth.
     robot = _checked(trajectory, robot, datasets, DATASETS)
+    if not trajectory.has_tcp:  # every data set reports the mean TCP jerk
+        raise RunError("run: the trajectory was sampled without its TCP; dc_side_run needs none")
     rules = rules or DatasetRules()
     results: dict[str, DatasetResult] = {}
     chains: dict[str, ChainTrace] = {}

@@ -99,8 +99,10 @@ def check_length(tl: Timeline, rate_hz: float) -> None:
 
 
 def sample_timeline(
-    kin: ArmKinematics, robot, tl: Timeline, rate_hz: float, end_state
+    kin: ArmKinematics, robot, tl: Timeline, rate_hz: float, end_state, tcp: bool = True
 ) -> Trajectory:
+    """The timeline sampled at ``rate_hz``; ``tcp=False``: the joints only (the trajectory's
+    TCP arrays None), for a run that needs no TCP quantity (``robots.energy.run.dc_side_run``)."""
     check_length(tl, rate_hz)
     dt = 1.0 / rate_hz
     total = tl.t
@@ -110,9 +112,11 @@ def sample_timeline(
     tools = [e.tool if e.tool is not None else kin.transform_flange_to_tcp for e in tl.entries]
     if not tools:
         tools = [kin.transform_flange_to_tcp]
-    offsets = np.array([t[:3, 3] for t in tools])[owner]
-    pos, vel, acc = tcp_kinematics(kin.pin_model, kin.flange_frame_id, q, qd, qdd, offsets)
-    jerk = np.gradient(acc, dt, axis=0) if n > 2 else np.zeros_like(acc)
+    pos = vel = acc = jerk = None
+    if tcp:
+        offsets = np.array([t[:3, 3] for t in tools])[owner]
+        pos, vel, acc = tcp_kinematics(kin.pin_model, kin.flange_frame_id, q, qd, qdd, offsets)
+        jerk = np.gradient(acc, dt, axis=0) if n > 2 else np.zeros_like(acc)
     starts = tl.entry_starts + [total]
     planned = tuple(
         PlannedInstruction(

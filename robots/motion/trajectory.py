@@ -39,6 +39,8 @@ class PlannedInstruction:
     max_jerk_rad_s3: tuple[float, ...] | None = None
 
 
+#: The TCP arrays of a Trajectory (all given, or all None: not sampled).
+_TCP = ("tcp_position", "tcp_velocity", "tcp_acceleration", "tcp_jerk")
 #: The per-sample arrays of a Trajectory, in field order (time first, owner index last).
 ARRAYS = (
     "t",
@@ -63,7 +65,10 @@ class Trajectory:
         q, qd, qdd, qddd: joint position [rad], velocity [rad/s], acceleration [rad/s²] and
             jerk [rad/s³]. Shape (n_samples, n_joints).
         tcp_position, tcp_velocity, tcp_acceleration, tcp_jerk: TCP in the robot base frame
-            [m, m/s, m/s², m/s³]. Shape (n_samples, 3).
+            [m, m/s, m/s², m/s³]. Shape (n_samples, 3). None all four: not sampled (a sweep
+            point of the DC-side data sets, whose energy needs the joints only:
+            :func:`robots.motion.sampling.sample_timeline` with ``tcp=False``); what needs
+            them (:meth:`mean_abs_tcp_jerk_m_s3`, :meth:`to_hdf5`) then raises MotionError.
         instruction_index: index into ``instructions`` of the instruction each sample belongs
             to. Shape (n_samples,).
         instructions: timing of each planned instruction, in program order.
@@ -76,10 +81,10 @@ class Trajectory:
     qd: np.ndarray
     qdd: np.ndarray
     qddd: np.ndarray
-    tcp_position: np.ndarray
-    tcp_velocity: np.ndarray
-    tcp_acceleration: np.ndarray
-    tcp_jerk: np.ndarray
+    tcp_position: np.ndarray | None
+    tcp_velocity: np.ndarray | None
+    tcp_acceleration: np.ndarray | None
+    tcp_jerk: np.ndarray | None
     instruction_index: np.ndarray
     instructions: tuple[PlannedInstruction, ...] = field(default_factory=tuple)
     tool: Tool | None = None
@@ -90,12 +95,25 @@ class Trajectory:
             raise MotionError(
                 f"Trajectory.t must be 1-D with >= 2 samples, got shape {self.t.shape}"
             )
-        for name in ARRAYS[1:]:
+        tcp = [getattr(self, name) is None for name in _TCP]
+        if any(tcp) and not all(tcp):
+            raise MotionError("Trajectory: the TCP arrays are all given or all None")
+        present = [name for name in ARRAYS if getattr(self, name) is not None]
+        for name in present[1:]:
             a = getattr(self, name)
             if a.shape[0] != n:
                 raise MotionError(f"Trajectory.{name} has {a.shape[0]} samples; t has {n}")
-        for name in ARRAYS:
+        for name in present:
             getattr(self, name).setflags(write=False)
+
+    @property
+    def has_tcp(self) -> bool:
+        """Whether the TCP quantities were sampled."""
+        return self.tcp_jerk is not None
+
+    def _need_tcp(self, what: str) -> None:
+        if not self.has_tcp:
+            raise MotionError(f"{what} needs the TCP samples; this trajectory was sampled without")
 
     @property
     def n_samples(self) -> int:
@@ -116,6 +134,7 @@ class Trajectory:
 
     def mean_abs_tcp_jerk_m_s3(self) -> float:
         """Mean over samples of |TCP jerk| (Euclidean norm) [m/s³] (thesis §4.1)."""
+        self._need_tcp("the mean TCP jerk")
         return float(np.mean(np.linalg.norm(self.tcp_jerk, axis=1)))
 
     def to_hdf5(self, group) -> None:
@@ -125,6 +144,7 @@ class Trajectory:
         ``tcp_acceleration``, ``tcp_jerk``, ``instruction_index``, and a compound dataset
         ``instructions`` (index, line, instruction, start_s, duration_s).
         """
+        self._need_tcp("a plan or run file")
         for name in ARRAYS:
             group.create_dataset(name, data=getattr(self, name), compression="gzip")
         group["t"].attrs["unit"] = "s"

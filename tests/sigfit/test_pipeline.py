@@ -174,8 +174,35 @@ def test_dc_side_points_equal_the_whole_runs(pipeline):
     dc = PipelineEvaluator("irb6640", datasets=("simulated", "torque_based"))
     whole = PipelineEvaluator("irb6640")  # + measured: the supply and the analyser run too
     for value in (2.5, 0.8):
-        point = dc.plan(ops[1], ctx[1], "v_tcp", value)
+        point = whole.plan(ops[1], ctx[1], "v_tcp", value)  # with the TCP, which b needs
         a, b = dc.run(point, seed=5), whole.run(point, seed=5)
         assert set(b) == {"simulated", "torque_based", "measured"}
         for name in ("simulated", "torque_based"):
             assert a[name] == b[name]
+
+
+def test_points_of_the_dc_side_sets_are_sampled_without_the_tcp(pipeline):
+    """A point of the DC-side sets is sampled without the TCP (its energy needs the joints
+    only): the same joint samples as a point sampled with it, to the bit, and the same
+    energies; what needs the TCP says so in one line instead of computing without it."""
+    from robots.energy.run import RunError, run_trajectory
+    from robots.errors import MotionError
+    from sigfit.pipeline import PipelineEvaluator
+
+    _, ops, ev, ctx = pipeline
+    whole = PipelineEvaluator("irb6640", datasets=("simulated", "measured"))
+    lean, full = ev.plan(ops[1], ctx[1], "v_tcp", 1.2), whole.plan(ops[1], ctx[1], "v_tcp", 1.2)
+    a, b = lean.handle, full.handle
+    assert not a.has_tcp and b.has_tcp and a.tcp_position is None
+    for name in ("t", "q", "qd", "qdd", "qddd", "instruction_index"):
+        assert np.array_equal(getattr(a, name), getattr(b, name))
+    assert ev.run(lean, seed=2) == ev.run(full, seed=2)
+    # the log-alignment trace (sigfit.measured) is the whole run's counted power
+    t, p = ev.planned_power_w(lean)
+    rec = run_trajectory(b, ev.robot, datasets=("simulated",))
+    t_ref, p_ref = rec.dataset_power_w("simulated")
+    assert np.array_equal(t, t_ref) and np.array_equal(p, p_ref)
+    with pytest.raises(RunError, match="without its TCP"):
+        run_trajectory(a, ev.robot, datasets=("simulated",))
+    with pytest.raises(MotionError, match="TCP"):
+        a.mean_abs_tcp_jerk_m_s3()

@@ -22,6 +22,7 @@ from robots.energy.run import (
     standstill_power,
 )
 from robots.energy.run_file import RUN_FILE_SCHEMA, write_run_file
+from robots.errors import MotionError
 from robots.motion.joint_move import joint_move, joint_moves
 from robots.motion.trajectory import Trajectory
 
@@ -425,3 +426,15 @@ def test_a_file_that_is_not_hdf5_is_one_run_error(tmp_path):
     path.write_text("not hdf5")
     with pytest.raises(RunError, match=r"cannot open run file"):
         read_run_file(path)
+
+
+def test_trajectory_tcp_arrays_are_all_given_or_all_none(fast):
+    traj = fast.trajectory
+    with pytest.raises(MotionError, match="all given or all None"):
+        dataclasses.replace(traj, tcp_jerk=None)
+    bare = dataclasses.replace(
+        traj, tcp_position=None, tcp_velocity=None, tcp_acceleration=None, tcp_jerk=None
+    )
+    with pytest.raises(MotionError, match="plan or run file"):
+        with h5py.File("unused.h5", "w", driver="core", backing_store=False) as f:
+            bare.to_hdf5(f.create_group("trajectory"))
