@@ -24,7 +24,12 @@ speed work (the jerk passes' row scaling and lazy rows: plans within 9.6e-8 rela
 slower; the check's one-pass derivatives: round-off; the scan's aimed steps: the signatures'
 points move; operations prepared as a chain from exact rest states: starts within 6.7e-10
 rad): the same 6 of 15 artefacts stayed bit-identical against the old baseline, the others
-moved at those levels. The
+moved at those levels. It was re-recorded again after the speed work of the stop after
+that (the first jerk pass on guessed rows: plans within 1.3e-8 relative, a different vertex
+among equal LP optima; the batched RNEA and TCP kinematics: torques and TCP traces at
+round-off, energies within 8.5e-16 in isolation): the same 6 of 15 artefacts stayed
+bit-identical against the old baseline, the demo's printed Table 4.1 and station rows
+unchanged to their digits. The
 first baseline (commit 5a17571, before the architecture moves) stopped matching when the
 fidelity work (torque-limited motion, data-set rules, gear loss) changed the numbers on
 purpose; before the next refactor, record a new baseline from the commit it starts at.
