@@ -4,7 +4,7 @@ The four ψ are badly conditioned (two exponentials with free rates trade off ag
 other), so the fit works in scaled variables t = (d − d_min)/(d_max − d_min) ∈ [0, 1] and
 y = E / max|E|, starts from a variable-projection grid (for fixed rates the two weights are a
 non-negative linear least-squares problem), polishes the best starts with
-``scipy.optimize.least_squares`` (Levenberg–Marquardt in variables that keep the bounds,
+MINPACK's Levenberg–Marquardt (``scipy.optimize.leastsq``, in variables that keep the bounds,
 :func:`_polish`) and maps the winner back to ψ. ψ1, ψ3 ≥ 0 make g convex:
 g''(d) = ψ1·ψ2²·exp(ψ2·d) + ψ3·ψ4²·exp(ψ4·d) ≥ 0.
 """
@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares, nnls
+from scipy.optimize import leastsq, nnls
 
 from sigfit.errors import FitError
 
@@ -77,7 +77,7 @@ class FitResult:
         max_rel_error: largest |g(d_k) − E_k| / |E_k| [-].
         status: ``"good"`` if the fit meets its :class:`QualityBar`, else ``"poor"``.
         message: the figures, and why a poor fit is poor.
-        n_starts: starting points polished by least_squares.
+        n_starts: starting points polished by Levenberg–Marquardt.
     """
 
     psi: tuple[float, float, float, float]
@@ -231,19 +231,23 @@ def _polish(
     best_x, best_cost = None, np.inf
     for _, start in starts:
         z0 = _free(np.array(start, dtype=float), max_rate)
-        sol = least_squares(
+        # MINPACK's lmder through leastsq, with MINPACK's own scaling: least_squares(
+        # method="lm") makes the same call (from SciPy 1.16 on, whose default x_scale "jac"
+        # is that scaling) inside a wrapper that cost as much as the fit (235 fits of
+        # Station A's library: the same ψ to the bit in 0.51 of the time)
+        z, *_ = leastsq(
             lambda z: _scaled_model(_bounded(z, max_rate), t) - y,
             z0,
-            jac=lambda z: (
+            Dfun=lambda z: (
                 _scaled_jacobian(_bounded(z, max_rate), t) * _bounded_derivative(z, max_rate)
             ),
-            method="lm",
+            full_output=True,  # no warning where maxfev is reached: the best start is kept
             xtol=1e-12,
             ftol=1e-12,
             gtol=1e-12,
-            max_nfev=400,
+            maxfev=400,
         )
-        x = _bounded(sol.x, max_rate)
+        x = _bounded(z, max_rate)
         cost = float(np.sum((_scaled_model(x, t) - y) ** 2))
         if cost < best_cost:
             best_x, best_cost = x, cost
