@@ -461,6 +461,10 @@ class _Envelopes:
         if op_id not in self._fits and all(k in entries for k in self._keys[op_id]):
             self._fits[op_id] = self._fit(op_id, entries)
 
+    def operation_ids(self) -> list[str]:
+        """The batch's operations, in the order of its units."""
+        return list(self._keys)
+
     def get(self, op_id: str, entries: dict[str, JournalEntry]) -> tuple | None:
         """(envelope, its FitResult or FitError), or None: fewer than two usable sweeps."""
         if op_id not in self._fits:
@@ -496,7 +500,7 @@ def _add_envelopes(
     """Append the envelope signature of every operation that has one (:class:`_Envelopes`),
     in the operations' order."""
     robot, model_hash = batch.robot, batch.identity.get("model_hash")
-    for op_id in {op.operation_id: None for ops in batch.operations for op in ops}:
+    for op_id in envelopes.operation_ids():
         made = envelopes.get(op_id, entries)
         if made is None:
             continue

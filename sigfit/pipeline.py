@@ -121,6 +121,15 @@ class PipelineEvaluator:
         return cached_robot(self.robot_ref, self.tool)
 
     @property
+    def _dc_side_only(self) -> bool:
+        """Whether every data set is taken on the DC side: then a point needs neither the
+        supply chain nor the TCP (``robots.energy.run.dc_side_run``), and is sampled and run
+        without them."""
+        from robots.energy.run import DC_SIDE_DATASETS
+
+        return all(d in DC_SIDE_DATASETS for d in self.datasets)
+
+    @property
     def robot_name(self) -> str:
         """The robot's name (registry name, or ``robot.toml``'s name for a folder)."""
         return self.robot.name
@@ -191,12 +200,10 @@ class PipelineEvaluator:
     def plan(
         self, operation: Operation, context: object, parameter: str, value: float
     ) -> PlannedPoint:
-        from robots.energy.run import DC_SIDE_DATASETS
         from robots.motion.sampling import sample_timeline
 
         robot, kin, tl, state = self._timeline(operation, context, parameter, value)
-        # the DC-side sets' energy needs the joints only (run's dc_side_run): no TCP samples
-        tcp = any(d not in DC_SIDE_DATASETS for d in self.datasets)
+        tcp = not self._dc_side_only
         traj = sample_timeline(kin, robot, tl, self.sample_rate_hz, state, tcp=tcp)
         traj = replace(traj, tool=robot.tool)
         return PlannedPoint(parameter, float(value), traj.duration_s, traj)
@@ -219,14 +226,14 @@ class PipelineEvaluator:
         return point.t_s, point.power_w
 
     def run(self, planned: PlannedPoint, seed: int) -> dict[str, PointEnergy]:
-        from robots.energy.run import DC_SIDE_DATASETS, dc_side_run, run_trajectory
+        from robots.energy.run import dc_side_run, run_trajectory
 
         deviations = None
         if any(d != "simulated" for d in self.datasets):
             deviations = _deviations(self.robot_ref, self.tool, self.true_robot_seed)
         traj = planned.handle
         try:
-            if all(d in DC_SIDE_DATASETS for d in self.datasets):
+            if self._dc_side_only:
                 # no supply chain: a point keeps energy, peak and standstill power only,
                 # which the DC-side sets take before the DC link (the same numbers)
                 points = dc_side_run(

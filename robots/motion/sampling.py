@@ -109,11 +109,11 @@ def sample_timeline(
     n = n_samples(total, rate_hz)
     t = np.arange(n) * dt
     q, qd, qdd, qddd, owner = joint_states_at(tl, t, end_state)
-    tools = [e.tool if e.tool is not None else kin.transform_flange_to_tcp for e in tl.entries]
-    if not tools:
-        tools = [kin.transform_flange_to_tcp]
     pos = vel = acc = jerk = None
     if tcp:
+        tools = [e.tool if e.tool is not None else kin.transform_flange_to_tcp for e in tl.entries]
+        if not tools:
+            tools = [kin.transform_flange_to_tcp]
         offsets = np.array([t[:3, 3] for t in tools])[owner]
         pos, vel, acc = tcp_kinematics(kin.pin_model, kin.flange_frame_id, q, qd, qdd, offsets)
         jerk = np.gradient(acc, dt, axis=0) if n > 2 else np.zeros_like(acc)
